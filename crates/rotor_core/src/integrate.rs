@@ -1,0 +1,413 @@
+//! Fixed-step RK4 over one sampling interval, with the constraint time-averages integrated by the
+//! same stages, optional dense output, and a lockstep (batched) variant.
+//!
+//! For the augmented system x' = f(x, t, Θ), q' = G(x, t, Θ) the classical RK4 step is
+//!
+//! ```text
+//! k1 = f(x, t),  k2 = f(x + h/2 k1, t + h/2),  k3 = f(x + h/2 k2, t + h/2),  k4 = f(x + h k3, t + h)
+//! x ← x + h/6 (k1 + 2k2 + 2k3 + k4),   q ← q + h/6 (G1 + 2G2 + 2G3 + G4)
+//! ```
+//!
+//! with G_i evaluated at the stage states; g = q(τ)/τ is the time average over the interval.
+//! Every interval starts at t = 0: the coefficients are τ-periodic (after
+//! [`Model::relabel_passage`] when sampling per blade passage).
+
+use crate::error::{Error, Result};
+use crate::model::Model;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// How to integrate one sampling interval.
+#[derive(Debug, Clone, Default)]
+pub struct MapOptions {
+    /// RK4 steps per period T; `None` takes the model's default. Must be a multiple of
+    /// `samples_per_period`.
+    pub steps_per_period: Option<usize>,
+    /// Samples per period q (1: once per revolution; the number of blades: once per passage).
+    /// 0 is read as 1.
+    pub samples_per_period: usize,
+    /// Set from another thread to stop the computation with [`Error::Interrupted`].
+    pub cancel: Option<Arc<AtomicBool>>,
+}
+
+impl MapOptions {
+    /// Once per period with the model's default step count.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// The sampling interval τ = T/q and the RK4 steps in it, validated against the model.
+    pub fn interval(&self, model: &dyn Model) -> Result<(f64, usize)> {
+        let q = self.samples_per_period.max(1);
+        let period = model.period();
+        if !(period.is_finite() && period > 0.0) {
+            return Err(Error::invalid("period", format!("{period} must be finite and positive")));
+        }
+        let allowed = model.passages_per_period().max(1);
+        if allowed % q != 0 {
+            return Err(Error::invalid(
+                "samples_per_period",
+                format!("model '{}' can be sampled 1 or {allowed} times per period (its blade passages), not {q}", model.name()),
+            ));
+        }
+        let steps = self.steps_per_period.unwrap_or_else(|| model.default_steps_per_period());
+        if steps == 0 {
+            return Err(Error::invalid("steps_per_period", "must be at least 1"));
+        }
+        let per_sample = if self.steps_per_period.is_some() {
+            if steps % q != 0 {
+                return Err(Error::invalid(
+                    "steps_per_period",
+                    format!("{steps} is not a multiple of samples_per_period = {q}"),
+                ));
+            }
+            steps / q
+        } else {
+            steps.div_ceil(q)
+        };
+        Ok((period / q as f64, per_sample))
+    }
+    fn cancelled(&self) -> bool {
+        self.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed))
+    }
+}
+
+/// The end of one sampling interval.
+#[derive(Debug, Clone)]
+pub struct Sample {
+    /// x(τ), relabelled to t = 0 when sampling per blade passage.
+    pub x: Vec<f64>,
+    /// The constraint time averages g = (1/τ)∫G dt (not minus the targets).
+    pub g: Vec<f64>,
+}
+
+/// A densely sampled trajectory over one interval (every RK4 step).
+#[derive(Debug, Clone)]
+pub struct Trajectory {
+    /// Times of the samples, from 0 to τ.
+    pub t: Vec<f64>,
+    /// States, one row per time (row-major, `t.len()` × n), not relabelled.
+    pub x: Vec<f64>,
+    /// The end of the interval, as [`period_map`] returns it.
+    pub end: Sample,
+}
+
+/// Scratch space for one RK4 integration; reuse it to integrate without allocating.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    k: [Vec<f64>; 4],
+    kg: [Vec<f64>; 4],
+    stage: Vec<f64>,
+}
+
+impl Workspace {
+    /// Scratch for `n` states (times k columns) and `c` constraints (times k columns).
+    pub fn new(n: usize, c: usize) -> Self {
+        Workspace {
+            k: std::array::from_fn(|_| vec![0.0; n]),
+            kg: std::array::from_fn(|_| vec![0.0; c]),
+            stage: vec![0.0; n],
+        }
+    }
+}
+
+fn check_inputs(model: &dyn Model, x0: &[f64], theta: &[f64]) -> Result<()> {
+    if x0.len() != model.n_states() {
+        return Err(Error::length("x0", model.n_states(), x0.len()));
+    }
+    if theta.len() != model.n_controls() {
+        return Err(Error::length("controls", model.n_controls(), theta.len()));
+    }
+    if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
+        return Err(Error::invalid(format!("x0[{i}]"), format!("{} is not finite", x0[i])));
+    }
+    if let Some(i) = theta.iter().position(|v| !v.is_finite()) {
+        return Err(Error::invalid(format!("controls[{i}]"), format!("{} is not finite", theta[i])));
+    }
+    Ok(())
+}
+
+fn model_err(model: &dyn Model, t: f64, e: crate::ModelError) -> Error {
+    Error::Model { model: model.name().to_string(), period: 0, t, source: e }
+}
+
+fn check_state(model: &dyn Model, x: &[f64], t: f64) -> Result<()> {
+    let bound = model.state_bound();
+    for (i, v) in x.iter().enumerate() {
+        if !v.is_finite() || v.abs() > bound {
+            let names = model.state_names();
+            let name = names.get(i).map(String::as_str).unwrap_or("?");
+            return Err(Error::Diverged {
+                period: 0,
+                t,
+                reason: if v.is_finite() {
+                    format!("state {name} = {v:.3e} exceeds the bound {bound:.1e}")
+                } else {
+                    format!("state {name} became {v}")
+                },
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Integrate one interval [0, τ] from `x` in place with `steps` RK4 steps; accumulate ∫G into `q`.
+/// `visit(t, x)` is called after each step (dense output). Allocation-free given `ws`.
+#[allow(clippy::too_many_arguments)]
+pub fn rk4_interval(
+    model: &dyn Model,
+    x: &mut [f64],
+    theta: &[f64],
+    tau: f64,
+    steps: usize,
+    q: &mut [f64],
+    ws: &mut Workspace,
+    opts: &MapOptions,
+    mut visit: impl FnMut(f64, &[f64]),
+) -> Result<()> {
+    let n = x.len();
+    let h = tau / steps as f64;
+    q.iter_mut().for_each(|v| *v = 0.0);
+    let has_g = !q.is_empty();
+    let [k1, k2, k3, k4] = &mut ws.k;
+    let [g1, g2, g3, g4] = &mut ws.kg;
+    let stage = &mut ws.stage;
+    for s in 0..steps {
+        if opts.cancelled() {
+            return Err(Error::Interrupted);
+        }
+        let t = s as f64 * h;
+        let th = t + 0.5 * h;
+        let t1 = t + h;
+        model.rhs(t, x, theta, k1).map_err(|e| model_err(model, t, e))?;
+        if has_g {
+            model.constraints(t, x, theta, g1).map_err(|e| model_err(model, t, e))?;
+        }
+        for i in 0..n {
+            stage[i] = x[i] + 0.5 * h * k1[i];
+        }
+        model.rhs(th, stage, theta, k2).map_err(|e| model_err(model, th, e))?;
+        if has_g {
+            model.constraints(th, stage, theta, g2).map_err(|e| model_err(model, th, e))?;
+        }
+        for i in 0..n {
+            stage[i] = x[i] + 0.5 * h * k2[i];
+        }
+        model.rhs(th, stage, theta, k3).map_err(|e| model_err(model, th, e))?;
+        if has_g {
+            model.constraints(th, stage, theta, g3).map_err(|e| model_err(model, th, e))?;
+        }
+        for i in 0..n {
+            stage[i] = x[i] + h * k3[i];
+        }
+        model.rhs(t1, stage, theta, k4).map_err(|e| model_err(model, t1, e))?;
+        if has_g {
+            model.constraints(t1, stage, theta, g4).map_err(|e| model_err(model, t1, e))?;
+            for i in 0..q.len() {
+                q[i] += h / 6.0 * (g1[i] + 2.0 * (g2[i] + g3[i]) + g4[i]);
+            }
+        }
+        for i in 0..n {
+            x[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        }
+        check_state(model, x, t1)?;
+        visit(t1, x);
+    }
+    Ok(())
+}
+
+/// The one-interval map: x(τ) and g = (1/τ)∫G dt from x(0) = `x0` with controls `theta`.
+pub fn period_map(model: &dyn Model, x0: &[f64], theta: &[f64], opts: &MapOptions) -> Result<Sample> {
+    check_inputs(model, x0, theta)?;
+    let (tau, steps) = opts.interval(model)?;
+    let mut ws = Workspace::new(model.n_states(), model.n_constraints());
+    let mut x = x0.to_vec();
+    let mut g = vec![0.0; model.n_constraints()];
+    rk4_interval(model, &mut x, theta, tau, steps, &mut g, &mut ws, opts, |_, _| {})?;
+    finish(model, opts, &mut x, &mut g, tau);
+    Ok(Sample { x, g })
+}
+
+fn finish(model: &dyn Model, opts: &MapOptions, x: &mut [f64], g: &mut [f64], tau: f64) {
+    g.iter_mut().for_each(|v| *v /= tau);
+    if opts.samples_per_period.max(1) > 1 {
+        model.relabel_passage(x);
+    }
+}
+
+/// [`period_map`] with dense output: the state after every RK4 step (and at t = 0).
+pub fn trajectory(model: &dyn Model, x0: &[f64], theta: &[f64], opts: &MapOptions) -> Result<Trajectory> {
+    check_inputs(model, x0, theta)?;
+    let (tau, steps) = opts.interval(model)?;
+    let n = model.n_states();
+    let mut ws = Workspace::new(n, model.n_constraints());
+    let mut x = x0.to_vec();
+    let mut g = vec![0.0; model.n_constraints()];
+    let mut ts = Vec::with_capacity(steps + 1);
+    let mut xs = Vec::with_capacity((steps + 1) * n);
+    ts.push(0.0);
+    xs.extend_from_slice(x0);
+    rk4_interval(model, &mut x, theta, tau, steps, &mut g, &mut ws, opts, |t, xv| {
+        ts.push(t);
+        xs.extend_from_slice(xv);
+    })?;
+    finish(model, opts, &mut x, &mut g, tau);
+    Ok(Trajectory { t: ts, x: xs, end: Sample { x, g } })
+}
+
+/// Integrate k initial conditions in lockstep through [`Model::rhs_batch`]: `x0s` is n × k
+/// column-major (column j = case j), `thetas` m × k. Returns the k samples.
+pub fn period_map_batch(model: &dyn Model, x0s: &[f64], thetas: &[f64], k: usize, opts: &MapOptions) -> Result<Vec<Sample>> {
+    let (n, m, c) = (model.n_states(), model.n_controls(), model.n_constraints());
+    if x0s.len() != n * k {
+        return Err(Error::length("batched x0", n * k, x0s.len()));
+    }
+    if thetas.len() != m * k {
+        return Err(Error::length("batched controls", m * k, thetas.len()));
+    }
+    for j in 0..k {
+        check_inputs(model, &x0s[j * n..(j + 1) * n], &thetas[j * m..(j + 1) * m])?;
+    }
+    let (tau, steps) = opts.interval(model)?;
+    let h = tau / steps as f64;
+    let mut x = x0s.to_vec();
+    let mut q = vec![0.0; c * k];
+    let mut kk: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n * k]);
+    let mut kg: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; c * k]);
+    let mut stage = vec![0.0; n * k];
+    let err = |t: f64, e| model_err(model, t, e);
+    for s in 0..steps {
+        if opts.cancelled() {
+            return Err(Error::Interrupted);
+        }
+        let t = s as f64 * h;
+        let ts = [t, t + 0.5 * h, t + 0.5 * h, t + h];
+        let weights = [0.5 * h, 0.5 * h, h];
+        for st in 0..4 {
+            let src: &[f64] = if st == 0 { &x } else { &stage };
+            let (kd, gd) = (&mut kk[st], &mut kg[st]);
+            model.rhs_batch(ts[st], src, thetas, k, kd).map_err(|e| err(ts[st], e))?;
+            if c > 0 {
+                model.constraints_batch(ts[st], src, thetas, k, gd).map_err(|e| err(ts[st], e))?;
+            }
+            if st < 3 {
+                let kd = &kk[st];
+                for i in 0..n * k {
+                    stage[i] = x[i] + weights[st] * kd[i];
+                }
+            }
+        }
+        for i in 0..n * k {
+            x[i] += h / 6.0 * (kk[0][i] + 2.0 * (kk[1][i] + kk[2][i]) + kk[3][i]);
+        }
+        for i in 0..c * k {
+            q[i] += h / 6.0 * (kg[0][i] + 2.0 * (kg[1][i] + kg[2][i]) + kg[3][i]);
+        }
+        for j in 0..k {
+            check_state(model, &x[j * n..(j + 1) * n], t + h)?;
+        }
+    }
+    Ok((0..k)
+        .map(|j| {
+            let mut xs = x[j * n..(j + 1) * n].to_vec();
+            let mut gs = q[j * c..(j + 1) * c].to_vec();
+            finish(model, opts, &mut xs, &mut gs, tau);
+            Sample { x: xs, g: gs }
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::flap::Flap;
+
+    /// x' = a x + cos t has x(2π) in closed form; RK4's error falls as h⁴.
+    struct Scalar;
+    impl Model for Scalar {
+        fn name(&self) -> &str {
+            "scalar"
+        }
+        fn n_states(&self) -> usize {
+            1
+        }
+        fn n_controls(&self) -> usize {
+            1
+        }
+        fn n_constraints(&self) -> usize {
+            1
+        }
+        fn period(&self) -> f64 {
+            2.0 * std::f64::consts::PI
+        }
+        fn default_steps_per_period(&self) -> usize {
+            64
+        }
+        fn rhs(&self, t: f64, x: &[f64], th: &[f64], dx: &mut [f64]) -> std::result::Result<(), crate::ModelError> {
+            dx[0] = -0.5 * x[0] + t.cos() + th[0];
+            Ok(())
+        }
+        fn constraints(&self, t: f64, _x: &[f64], _th: &[f64], g: &mut [f64]) -> std::result::Result<(), crate::ModelError> {
+            g[0] = t.sin() * t.sin();
+            Ok(())
+        }
+    }
+
+    fn exact(x0: f64, u: f64) -> f64 {
+        // x(t) = C e^{-t/2} + (0.5 cos t + sin t)/1.25 + 2u
+        let tt = 2.0 * std::f64::consts::PI;
+        let c = x0 - 0.5 / 1.25 - 2.0 * u;
+        c * (-tt / 2.0).exp() + (0.5 * tt.cos() + tt.sin()) / 1.25 + 2.0 * u
+    }
+
+    #[test]
+    fn fourth_order_and_quadrature() {
+        let mut errs = vec![];
+        for steps in [64, 128, 256] {
+            let o = MapOptions { steps_per_period: Some(steps), ..Default::default() };
+            let s = period_map(&Scalar, &[0.3], &[0.1], &o).unwrap();
+            errs.push((s.x[0] - exact(0.3, 0.1)).abs());
+            assert!((s.g[0] - 0.5).abs() < 1e-3, "mean sin² = 1/2, got {}", s.g[0]);
+        }
+        for w in errs.windows(2) {
+            let ratio = w[0] / w[1];
+            assert!(ratio > 12.0 && ratio < 20.0, "RK4 ratio {ratio}");
+        }
+    }
+
+    #[test]
+    fn batch_equals_single() {
+        let m = Flap::new(&[]).unwrap();
+        let o = MapOptions::new();
+        let x0s = [0.01, 0.0, 0.02, -0.1];
+        let ths = [0.1, 0.0, 0.01, 0.12, -0.02, 0.0];
+        let b = period_map_batch(&m, &x0s, &ths, 2, &o).unwrap();
+        for j in 0..2 {
+            let s = period_map(&m, &x0s[2 * j..2 * j + 2], &ths[3 * j..3 * j + 3], &o).unwrap();
+            assert_eq!(s.x, b[j].x);
+            for (a, c) in s.g.iter().zip(&b[j].g) {
+                assert!((a - c).abs() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn bad_inputs_are_errors() {
+        let m = Flap::new(&[]).unwrap();
+        let o = MapOptions::new();
+        assert!(matches!(period_map(&m, &[0.0], &[0.0; 3], &o), Err(Error::Dimension { .. })));
+        assert!(matches!(period_map(&m, &[f64::NAN, 0.0], &[0.0; 3], &o), Err(Error::InvalidValue { .. })));
+        let o2 = MapOptions { samples_per_period: 2, ..Default::default() };
+        assert!(matches!(period_map(&m, &[0.0; 2], &[0.0; 3], &o2), Err(Error::InvalidValue { .. })));
+        let o3 = MapOptions { steps_per_period: Some(0), ..Default::default() };
+        assert!(period_map(&m, &[0.0; 2], &[0.0; 3], &o3).is_err());
+    }
+
+    #[test]
+    fn divergence_is_reported() {
+        let m = Flap::new(&[("P".into(), 0.0), ("gamma".into(), 0.0)]).unwrap();
+        // β'' = 0 with a huge initial rate leaves the bound.
+        let o = MapOptions::new();
+        let r = period_map(&m, &[0.0, 1e6], &[0.0; 3], &o);
+        assert!(matches!(r, Err(Error::Diverged { .. })), "{r:?}");
+    }
+}

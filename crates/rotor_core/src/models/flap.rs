@@ -1,0 +1,128 @@
+//! `flap`: the rigid, centrally hinged, spring-restrained flapping blade in forward flight.
+//!
+//! ```text
+//! β'' + (γ/8)(1 + (4/3)μ sinψ) β' + [P + (γ/8)((4/3)μ cosψ + μ² sin2ψ)] β
+//!     = (γ/8)[θ(1 + (8/3)μ sinψ + 2μ² sin²ψ) − λ(4/3 + 2μ sinψ)],
+//! θ = θ0 + θs sinψ + θc cosψ,
+//! ```
+//! with ()' = d/dψ, uniform inflow and no reversed flow. States (β, β'); controls (θ0, θs, θc);
+//! constraint integrands (β, 2β cosψ, 2β sinψ), whose means are the coning and the
+//! tip-path-plane tilts β1c, β1s.
+
+use super::inflow::momentum_inflow;
+use super::ModelInfo;
+use crate::error::{ModelError, Result};
+use crate::model::{Model, ParamSpec, Params};
+use std::f64::consts::PI;
+
+const SPECS: &[ParamSpec] = &[
+    ParamSpec::new("gamma", 5.0, 0.0, 50.0, "Lock number ρacR⁴/J_β"),
+    ParamSpec::new("P", 1.1025, 0.0, 100.0, "flap frequency squared, per rev² (1.05²)"),
+    ParamSpec::new("mu", 0.3, 0.0, 1.0, "advance ratio V_x/ΩR"),
+    ParamSpec::derived("lam", -1.0, 1.0, "inflow ratio; default from momentum theory with CT"),
+    ParamSpec::new("CT", 0.003, 1e-6, 0.1, "thrust coefficient (sets the inflow)"),
+    ParamSpec::new("sigma", 0.1, 1e-3, 1.0, "solidity Qc/πR (only for the default coning target)"),
+    ParamSpec::new("a", 2.0 * PI, 0.1, 10.0, "lift-curve slope, 1/rad (only for the default coning target)"),
+    ParamSpec::derived("beta0_target", -1.0, 1.0, "desired mean coning, rad; default (γ/P)(3CT/(4σa) + λ/48)"),
+    ParamSpec::new("beta1c_target", 0.0, -1.0, 1.0, "desired mean 2β cosψ (longitudinal tilt), rad"),
+    ParamSpec::new("beta1s_target", 0.0, -1.0, 1.0, "desired mean 2β sinψ (lateral tilt), rad"),
+];
+
+/// The registry entry.
+pub static INFO: ModelInfo = ModelInfo {
+    name: "flap",
+    doc: "rigid flapping blade in forward flight (linear, 2 states, 3 trim controls)",
+    params: SPECS,
+    variants: &["coning"],
+    build: |given, _variant| Ok(Box::new(Flap::new(given)?)),
+};
+
+/// The flapping-blade model; see the module documentation.
+#[derive(Debug, Clone)]
+pub struct Flap {
+    gamma: f64,
+    p: f64,
+    mu: f64,
+    lam: f64,
+    targets: [f64; 3],
+    params: Vec<(String, f64)>,
+}
+
+impl Flap {
+    /// Build from (name, value) pairs; unknown names and values out of range are errors.
+    pub fn new(given: &[(String, f64)]) -> Result<Self> {
+        let p = Params::new("flap", SPECS, given)?;
+        let (gamma, pp, mu, ct) = (p.value("gamma"), p.value("P"), p.value("mu"), p.value("CT"));
+        let lam = match p.get("lam") {
+            Some(l) => l,
+            None => momentum_inflow(ct, mu, 0.0)?,
+        };
+        let beta0 = p.get("beta0_target").unwrap_or((gamma / pp) * (3.0 * ct / (4.0 * p.value("sigma") * p.value("a")) + lam / 48.0));
+        let targets = [beta0, p.value("beta1c_target"), p.value("beta1s_target")];
+        let mut params: Vec<(String, f64)> = SPECS.iter().map(|s| (s.name.to_string(), p.get(s.name).unwrap_or(f64::NAN))).collect();
+        for (name, v) in params.iter_mut() {
+            if name == "lam" {
+                *v = lam;
+            } else if name == "beta0_target" {
+                *v = beta0;
+            }
+        }
+        Ok(Flap { gamma, p: pp, mu, lam, targets, params })
+    }
+}
+
+impl Model for Flap {
+    fn name(&self) -> &str {
+        "flap"
+    }
+    fn n_states(&self) -> usize {
+        2
+    }
+    fn n_controls(&self) -> usize {
+        3
+    }
+    fn n_constraints(&self) -> usize {
+        3
+    }
+    fn period(&self) -> f64 {
+        2.0 * PI
+    }
+    fn default_steps_per_period(&self) -> usize {
+        128
+    }
+    #[inline]
+    fn rhs(&self, psi: f64, x: &[f64], th: &[f64], dx: &mut [f64]) -> std::result::Result<(), ModelError> {
+        let (s, c) = psi.sin_cos();
+        let (g8, mu) = (self.gamma / 8.0, self.mu);
+        let theta = th[0] + th[1] * s + th[2] * c;
+        let damping = g8 * (1.0 + 4.0 / 3.0 * mu * s);
+        let stiffness = self.p + g8 * (4.0 / 3.0 * mu * c + mu * mu * 2.0 * s * c);
+        let forcing = g8 * (theta * (1.0 + 8.0 / 3.0 * mu * s + 2.0 * mu * mu * s * s) - self.lam * (4.0 / 3.0 + 2.0 * mu * s));
+        dx[0] = x[1];
+        dx[1] = forcing - damping * x[1] - stiffness * x[0];
+        Ok(())
+    }
+    #[inline]
+    fn constraints(&self, psi: f64, x: &[f64], _th: &[f64], g: &mut [f64]) -> std::result::Result<(), ModelError> {
+        let (s, c) = psi.sin_cos();
+        g[0] = x[0];
+        g[1] = 2.0 * x[0] * c;
+        g[2] = 2.0 * x[0] * s;
+        Ok(())
+    }
+    fn targets(&self) -> Vec<f64> {
+        self.targets.to_vec()
+    }
+    fn state_names(&self) -> Vec<String> {
+        vec!["beta".into(), "beta_dot".into()]
+    }
+    fn control_names(&self) -> Vec<String> {
+        vec!["theta0".into(), "theta_s".into(), "theta_c".into()]
+    }
+    fn constraint_names(&self) -> Vec<String> {
+        vec!["beta0".into(), "beta1c".into(), "beta1s".into()]
+    }
+    fn parameters(&self) -> Vec<(String, f64)> {
+        self.params.clone()
+    }
+}

@@ -1,0 +1,102 @@
+"""Validation at the Python edge: shapes, dtypes, finiteness, definiteness."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import DimensionError, InputError
+
+
+def vector(value, n: int, what: str) -> np.ndarray:
+    """A finite float vector of length ``n``."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{what} must be numeric: {exc}") from None
+    if arr.ndim == 0 and n == 1:
+        arr = arr.reshape(1)
+    if arr.shape != (n,):
+        raise DimensionError(
+            f"incompatible dimensions of {what}; expected ({n},) but found {arr.shape}"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"invalid value for {what}: contains NaN or infinity")
+    return np.ascontiguousarray(arr)
+
+
+def matrix(value, shape: tuple[int, int], what: str) -> np.ndarray:
+    """A finite float matrix of the given shape."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{what} must be numeric: {exc}") from None
+    if arr.shape != tuple(shape):
+        raise DimensionError(
+            f"incompatible dimensions of {what}; expected {tuple(shape)} but found {arr.shape}"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"invalid value for {what}: contains NaN or infinity")
+    return np.ascontiguousarray(arr)
+
+
+def any_matrix(value, what: str) -> np.ndarray:
+    """A finite 2-D float matrix of any shape."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{what} must be numeric: {exc}") from None
+    if arr.ndim != 2:
+        raise DimensionError(f"{what} must be 2-D; found shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"invalid value for {what}: contains NaN or infinity")
+    return np.ascontiguousarray(arr)
+
+
+def weight(value, n: int, what: str, *, definite: bool) -> np.ndarray:
+    """A symmetric weight matrix (n × n): positive definite if ``definite`` else semi-definite.
+
+    ``None`` gives the identity; a scalar or a vector gives a (diagonal) multiple of it.
+    """
+    if value is None:
+        return np.eye(n)
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = float(arr) * np.eye(n)
+    elif arr.ndim == 1 and arr.shape == (n,):
+        arr = np.diag(arr)
+    arr = matrix(arr, (n, n), f"{what} matrix")
+    if not np.allclose(arr, arr.T, rtol=1e-10, atol=1e-12 * max(1.0, np.abs(arr).max())):
+        raise InputError(f"invalid value for {what} matrix: it is not symmetric")
+    eig = np.linalg.eigvalsh(arr)
+    scale = max(1.0, np.abs(arr).max())
+    if definite and eig.min() <= 1e-14 * scale:
+        raise InputError(
+            f"invalid value for {what} matrix: it is not positive definite "
+            f"(smallest eigenvalue {eig.min():.3e})"
+        )
+    if not definite and eig.min() < -1e-10 * scale:
+        raise InputError(
+            f"invalid value for {what} matrix: it is not positive semi-definite "
+            f"(smallest eigenvalue {eig.min():.3e})"
+        )
+    return arr
+
+
+def positive_int(value, what: str, *, minimum: int = 1) -> int:
+    """An integer ≥ ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InputError(f"{what} must be an integer; found {value!r}")
+    if value < minimum:
+        raise InputError(f"{what} must be at least {minimum}; found {value}")
+    return int(value)
+
+
+def positive_float(value, what: str) -> float:
+    """A finite float > 0."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be a number; found {value!r}") from None
+    if not np.isfinite(v) or v <= 0:
+        raise InputError(f"{what} must be finite and positive; found {value!r}")
+    return v

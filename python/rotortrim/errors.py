@@ -1,0 +1,68 @@
+"""The exceptions of rotortrim: one base class, each also a builtin exception.
+
+=========================  ==========================================  ===========================
+class                      raised when                                 also a
+=========================  ==========================================  ===========================
+``RotortrimError``         base of all below                           ``Exception``
+``InputError``             a value is NaN, infinite or out of range    ``ValueError``
+``DimensionError``         an array has the wrong shape                ``ValueError``
+``ParameterError``         an unknown model or parameter name          ``ValueError``
+``LinearAlgebraError``     a singular matrix, an eigen-solver failure  ``numpy.linalg.LinAlgError``
+``RiccatiError``           no stabilizing DARE solution                ``numpy.linalg.LinAlgError``
+``SimulationDiverged``     a state became non-finite or left its bound ``FloatingPointError``
+``TrimNotConverged``       a trim ran out of periods (when asked)      ``RuntimeError``
+=========================  ==========================================  ===========================
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class RotortrimError(Exception):
+    """Base class of every error rotortrim raises on purpose."""
+
+
+class InputError(RotortrimError, ValueError):
+    """A value that is not finite, or outside its allowed range."""
+
+
+class DimensionError(InputError):
+    """An array of the wrong shape; the message names the expected and the found shape."""
+
+
+class ParameterError(InputError):
+    """An unknown model name or parameter name; the message lists the valid ones."""
+
+
+class LinearAlgebraError(RotortrimError, np.linalg.LinAlgError):
+    """A linear-algebra kernel failed (singular matrix, eigen-solver did not converge)."""
+
+
+class RiccatiError(LinearAlgebraError):
+    """The Riccati equation has no stabilizing solution: (A, B) not stabilizable, (A, CA) not
+    detectable, or the iteration failed."""
+
+
+class SimulationDiverged(RotortrimError, FloatingPointError):
+    """The simulation produced a non-finite state or one beyond the model's bound."""
+
+
+class TrimNotConverged(RotortrimError, RuntimeError):
+    """A trim did not meet its tolerance within ``max_periods``; ``.result`` holds its history."""
+
+    def __init__(self, message: str, result=None):
+        super().__init__(message)
+        self.result = result
+
+
+__all__ = [
+    "RotortrimError",
+    "InputError",
+    "DimensionError",
+    "ParameterError",
+    "LinearAlgebraError",
+    "RiccatiError",
+    "SimulationDiverged",
+    "TrimNotConverged",
+]

@@ -1,0 +1,164 @@
+"""Floquet analysis of a periodic orbit: multipliers, exponents, frequencies, damping, labels."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _core
+from ._validate import vector
+from .errors import TrimNotConverged
+from .model import Model, as_model
+from .simulate import jacobian_full
+
+#: Physical meaning of the state-name stems, for mode labels.
+GROUP_LABELS = {"beta": "flap", "zeta": "lag", "theta": "pitch", "xi": "lag"}
+
+
+def _stem(name: str) -> str:
+    base = name[:-4] if name.endswith("_dot") else name
+    return base.rstrip("0123456789") or base
+
+
+@dataclass
+class FloquetResult:
+    """Floquet multipliers Λ = eig(Φ) of a periodic orbit, largest modulus first.
+
+    The exponents are η = ln(Λ)/τ: ``damping`` = −Re η (1/time; positive is damped) and
+    ``frequencies`` = Im η, the principal value in (−π/τ, π/τ]; the true frequency is
+    ``frequencies + k * frequency_ambiguity`` for an unknown integer k (2π/τ per sample).
+    """
+
+    multipliers: np.ndarray
+    exponents: np.ndarray
+    eigenvectors: np.ndarray
+    monodromy: np.ndarray
+    interval: float
+    state_names: list[str]
+    x0: np.ndarray | None = None
+    controls: np.ndarray | None = None
+    labels: list[str] = field(default_factory=list)
+
+    @property
+    def modulus(self) -> np.ndarray:
+        return np.abs(self.multipliers)
+
+    @property
+    def spectral_radius(self) -> float:
+        return float(self.modulus.max()) if self.modulus.size else 0.0
+
+    @property
+    def stable(self) -> bool:
+        return self.spectral_radius < 1.0
+
+    @property
+    def frequencies(self) -> np.ndarray:
+        return self.exponents.imag
+
+    @property
+    def damping(self) -> np.ndarray:
+        return -self.exponents.real
+
+    @property
+    def frequency_ambiguity(self) -> float:
+        return 2 * np.pi / self.interval
+
+    def participation(self) -> list[dict[str, float]]:
+        """For each mode, the share of |eigenvector|² in each group of states (flap, lag, …)."""
+        groups = [GROUP_LABELS.get(_stem(n), _stem(n)) for n in self.state_names]
+        out = []
+        for k in range(self.eigenvectors.shape[1]):
+            w = np.abs(self.eigenvectors[:, k]) ** 2
+            share: dict[str, float] = {}
+            for g, v in zip(groups, w):
+                share[g] = share.get(g, 0.0) + float(v)
+            total = sum(share.values()) or 1.0
+            out.append({g: v / total for g, v in share.items()})
+        return out
+
+    def to_dict(self) -> dict:
+        return {
+            "interval": self.interval,
+            "multipliers": [[float(z.real), float(z.imag)] for z in self.multipliers],
+            "modulus": self.modulus.tolist(),
+            "exponents": [[float(z.real), float(z.imag)] for z in self.exponents],
+            "damping": self.damping.tolist(),
+            "frequencies": self.frequencies.tolist(),
+            "frequency_ambiguity": self.frequency_ambiguity,
+            "labels": list(self.labels),
+            "spectral_radius": self.spectral_radius,
+            "stable": self.stable,
+        }
+
+    def table(self, time_unit: str = "1/time") -> str:
+        """A text table of the modes."""
+        rows = [f"{'mode':>4} {'label':<8} {'|Λ|':>10} {'Λ':>26} {'damping':>12} {'frequency':>12}"]
+        for k, z in enumerate(self.multipliers):
+            lab = self.labels[k] if k < len(self.labels) else ""
+            rows.append(
+                f"{k + 1:>4} {lab:<8} {abs(z):>10.6f} {z.real:>12.6f}{z.imag:+12.6f}i "
+                f"{self.damping[k]:>12.6f} {self.frequencies[k]:>12.6f}"
+            )
+        rows.append(
+            f"damping = -Re(ln Λ)/τ and frequency = Im(ln Λ)/τ in {time_unit}; frequencies are "
+            f"known only modulo {self.frequency_ambiguity:.6g} (2π/τ, τ = {self.interval:.6g})."
+        )
+        return "\n".join(rows)
+
+
+def floquet_of_monodromy(phi, interval: float, state_names=None) -> FloquetResult:
+    """Decompose a monodromy matrix Φ sampled over ``interval``."""
+    phi = np.ascontiguousarray(np.asarray(phi, dtype=float))
+    mult, vecs, expo = _core.floquet(phi, float(interval))
+    names = list(state_names) if state_names is not None else [f"x{i}" for i in range(len(mult))]
+    res = FloquetResult(mult, expo, vecs, phi, float(interval), names)
+    res.labels = [max(p, key=p.get) if p else "" for p in res.participation()]
+    return res
+
+
+def periodic_orbit(model, controls, x0=None, *, tol=1e-11, max_iter=30, **sampling) -> np.ndarray:
+    """The initial state of the periodic orbit at fixed controls, by Newton shooting on x."""
+    model = as_model(model)
+    n = model.n_states
+    x = np.zeros(n) if x0 is None else vector(x0, n, "x0")
+    th = vector(controls, model.n_controls, "controls")
+    for _ in range(max_iter):
+        jr = jacobian_full(model, x, th, **sampling)
+        r = jr.F[:n]
+        if np.max(np.abs(r), initial=0.0) < tol * max(1.0, np.max(np.abs(x), initial=0.0)):
+            return x
+        x = x - np.linalg.solve(jr.J[:n, :n], r)
+    raise TrimNotConverged(f"no periodic orbit found within {max_iter} Newton iterations")
+
+
+def floquet(model, *, controls=None, x0=None, steps_per_period=None, samples_per_period=1,
+            find_orbit=True) -> FloquetResult:
+    """Floquet analysis of the periodic orbit of ``model`` at fixed ``controls``.
+
+    Parameters
+    ----------
+    model : Model or str
+    controls : array (m,), optional
+        The controls (e.g. a trim's); default zeros.
+    x0 : array (n,), optional
+        A point on the orbit. If ``find_orbit`` (default), Newton shooting from ``x0`` (or 0)
+        first converges onto the periodic orbit.
+    steps_per_period, samples_per_period : int, optional
+        RK4 steps per period; samples per period (blade passages) — the multipliers are then
+        those of one passage.
+    """
+    model = as_model(model)
+    sampling = dict(steps_per_period=steps_per_period, samples_per_period=samples_per_period)
+    th = np.zeros(model.n_controls) if controls is None else vector(controls, model.n_controls,
+                                                                    "controls")
+    if find_orbit:
+        x = periodic_orbit(model, th, x0, **sampling)
+    else:
+        x = np.zeros(model.n_states) if x0 is None else vector(x0, model.n_states, "x0")
+    jr = jacobian_full(model, x, th, **sampling)
+    n = model.n_states
+    phi = jr.J[:n, :n] + np.eye(n)
+    res = floquet_of_monodromy(phi, model.period / samples_per_period, model.state_names)
+    res.x0, res.controls = x, th
+    return res

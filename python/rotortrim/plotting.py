@@ -1,0 +1,101 @@
+"""Figures (matplotlib, imported lazily: ``pip install rotortrim[plot]``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Quantities shown in degrees (the models carry radians).
+ANGLE_NAMES = {"beta0", "beta1c", "beta1s", "theta0", "theta_s", "theta_c", "pitch", "roll"}
+LABELS = {
+    "beta0": r"$\beta_0 - \beta_{0,d}$", "beta1c": r"$\beta_{1c} - \beta_{1c,d}$",
+    "beta1s": r"$\beta_{1s} - \beta_{1s,d}$", "theta0": r"$\theta_0$", "theta_s": r"$\theta_s$",
+    "theta_c": r"$\theta_c$", "CT_over_sigma_a": r"$C_T/\sigma a$ error",
+}
+
+
+def _plt():
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg", force=False) if not _interactive() else None
+        import matplotlib.pyplot as plt
+    except ImportError as exc:  # pragma: no cover
+        raise ImportError("plots need matplotlib: pip install 'rotortrim[plot]'") from exc
+    return plt
+
+
+def _interactive() -> bool:
+    import matplotlib
+
+    return matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "ps", "cairo")
+
+
+def _deg(name: str, values: np.ndarray):
+    if name in ANGLE_NAMES:
+        return np.degrees(values), "deg"
+    return values, ""
+
+
+def plot_trim(result, path=None, *, overlay=None, labels=("", ""), title=None):
+    """Trim errors (top) and controls (bottom) against period, the paper's Fig. 1 layout.
+
+    ``overlay`` is a second TrimResult drawn dashed on the same axes (e.g. the all-states-measured
+    run beside the observer run, as in the paper's Fig. 2)."""
+    plt = _plt()
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.5, 7), sharex=True, constrained_layout=True)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    runs = [(result, "-", labels[0])] + ([(overlay, "--", labels[1])] if overlay is not None else [])
+    unit_e = unit_c = ""
+    for res, style, lab in runs:
+        k = np.arange(1, len(res.trim_errors) + 1)
+        for i, name in enumerate(res.constraint_names):
+            v, unit_e = _deg(name, res.trim_errors[:, i])
+            ax1.plot(k, v, style, color=colors[i % len(colors)], marker="o" if style == "-" else None,
+                     ms=3, label=f"{LABELS.get(name, name)}{' ' + lab if lab else ''}")
+        for i, name in enumerate(res.control_names):
+            v, unit_c = _deg(name, res.control_history[:, i])
+            ax2.plot(k, v, style, color=colors[i % len(colors)], marker="o" if style == "-" else None,
+                     ms=3, label=f"{LABELS.get(name, name)}{' ' + lab if lab else ''}")
+    ax1.axhline(0, color="0.6", lw=0.8)
+    ax1.set_ylabel(f"trim error{f' ({unit_e})' if unit_e else ''}")
+    ax2.set_ylabel(f"control{f' ({unit_c})' if unit_c else ''}")
+    ax2.set_xlabel("period (revolution) n")
+    ax1.legend(fontsize=8, ncol=2)
+    ax2.legend(fontsize=8, ncol=2)
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+    fig.suptitle(title or f"Trim of {result.model} ({result.method}, measured: {result.measure})")
+    if path is not None:
+        fig.savefig(path, dpi=130)
+        plt.close(fig)
+    return fig
+
+
+def plot_stabilize(result, path=None, *, outputs=("pitch", "roll"), overlay=None, title=None):
+    """Outputs (e.g. pitch and roll, degrees) against time on top, the control below (a staircase:
+    it changes once per period) — the layout of the paper's Figs. 3 and 4."""
+    plt = _plt()
+    outputs = [o for o in outputs if o in result.state_names] or result.state_names[:2]
+    fig, axes = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True, constrained_layout=True)
+    for name in outputs:
+        v, unit = _deg(name, result.state(name))
+        axes[0].plot(result.t, v, label=f"{name}{f' ({unit})' if unit else ''}")
+    if overlay is not None:
+        for name in outputs:
+            v, _ = _deg(name, overlay.state(name))
+            axes[0].plot(overlay.t, v, "--", lw=0.8, label=f"{name}, no control")
+    axes[0].set_ylabel("angle (deg)")
+    axes[0].legend(fontsize=8)
+    for i, name in enumerate(result.control_names):
+        axes[1].step(result.t, result.u[:, i], where="post", label=name)
+    axes[1].set_ylabel("control " + ", ".join(result.control_names) + (
+        " (N·m)" if "M" in result.control_names or "roll_moment" in result.control_names else ""))
+    axes[1].set_xlabel("time")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    state = "controlled" if result.control else "no control"
+    fig.suptitle(title or f"{result.model}: {state}, measured {result.measure}")
+    if path is not None:
+        fig.savefig(path, dpi=130)
+        plt.close(fig)
+    return fig

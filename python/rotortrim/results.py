@@ -1,0 +1,190 @@
+"""Result objects: arrays, a ``.to_dict()``/``.to_json()`` and a ``.plot()``."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .floquet import FloquetResult
+
+
+def _jsonable(v: Any):
+    if isinstance(v, np.ndarray):
+        if np.iscomplexobj(v):
+            return [[float(z.real), float(z.imag)] for z in v.ravel()]
+        return v.tolist()
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    if isinstance(v, dict):
+        return {k: _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    return v
+
+
+def _first_below(levels: np.ndarray, tol: float) -> int | None:
+    """First 1-based index from which ``levels`` stays below ``tol``."""
+    above = np.nonzero(levels >= tol)[0]
+    if levels.size == 0:
+        return None
+    if above.size == 0:
+        return 1
+    k = int(above[-1]) + 1
+    return k + 1 if k < levels.size else None
+
+
+@dataclass
+class TrimResult:
+    """The outcome of :func:`rotortrim.trim`.
+
+    ``trim_errors[k]`` = g − d and ``periodicity[k]`` = max|x_{k+1} − x_k| of period k+1, flown
+    with controls ``control_history[k]``. ``controls`` and ``x0`` are the final trim settings and
+    the periodic orbit's initial state.
+    """
+
+    model: str
+    method: str
+    converged: bool
+    iterations: int
+    controls: np.ndarray
+    x0: np.ndarray
+    trim_errors: np.ndarray  # (k, c)
+    periodicity: np.ndarray  # (k,)
+    control_history: np.ndarray  # (k, m)
+    tol: float
+    control_names: list[str]
+    constraint_names: list[str]
+    state_names: list[str]
+    parameters: dict[str, float]
+    measure: str = "all"
+    observer: str | None = None
+    A: np.ndarray | None = None
+    B: np.ndarray | None = None
+    G: np.ndarray | None = None
+    L: np.ndarray | None = None
+    floquet: FloquetResult | None = None
+    periods_simulated: int = 0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def error_level(self) -> np.ndarray:
+        """max(max|e|, max|Δx|) per period."""
+        e = np.max(np.abs(self.trim_errors), axis=1) if self.trim_errors.size else np.zeros(0)
+        return np.maximum(e, self.periodicity) if e.size else self.periodicity
+
+    def periods_to(self, tol: float) -> int | None:
+        """The first period from which trim errors and periodicity stay below ``tol``."""
+        return _first_below(self.error_level, tol)
+
+    def to_dict(self) -> dict:
+        d = {
+            "model": self.model,
+            "method": self.method,
+            "converged": bool(self.converged),
+            "iterations": int(self.iterations),
+            "periods_simulated": int(self.periods_simulated),
+            "tol": self.tol,
+            "measure": self.measure,
+            "observer": self.observer,
+            "parameters": self.parameters,
+            "control_names": self.control_names,
+            "constraint_names": self.constraint_names,
+            "state_names": self.state_names,
+            "controls": self.controls,
+            "x0": self.x0,
+            "trim_errors": self.trim_errors,
+            "periodicity": self.periodicity,
+            "control_history": self.control_history,
+            "periods_to_1e-3": self.periods_to(1e-3),
+            "periods_to_1e-6": self.periods_to(1e-6),
+            "discrete_model": {"A": self.A, "B": self.B, "G": self.G, "L": self.L},
+            "floquet": self.floquet.to_dict() if self.floquet is not None else None,
+        }
+        d.update(self.extra)
+        return _jsonable(d)
+
+    def to_json(self, path=None, **kw) -> str:
+        text = json.dumps(self.to_dict(), indent=kw.pop("indent", 1), **kw)
+        if path is not None:
+            with open(path, "w") as fh:
+                fh.write(text)
+        return text
+
+    def plot(self, path=None, **kw):
+        """The paper's Fig. 1 layout: trim errors on top, controls below, against period."""
+        from .plotting import plot_trim
+
+        return plot_trim(self, path, **kw)
+
+
+@dataclass
+class StabilizeResult:
+    """The outcome of :func:`rotortrim.stabilize`: a controlled (or free) response."""
+
+    model: str
+    converged: bool
+    periods: int
+    control: bool
+    periodicity: np.ndarray  # (k,) max|Δx| per period
+    control_history: np.ndarray  # (k, m): control held during period k
+    t: np.ndarray  # dense time
+    x: np.ndarray  # (len(t), n)
+    u: np.ndarray  # (len(t), m): the held control at each time
+    state_names: list[str]
+    control_names: list[str]
+    parameters: dict[str, float]
+    measure: str = "all"
+    tol: float = 0.0
+    A: np.ndarray | None = None
+    B: np.ndarray | None = None
+    G: np.ndarray | None = None
+    L: np.ndarray | None = None
+    spectral_radius_open: float | None = None
+    spectral_radius_closed: float | None = None
+    spectral_radius_observer: float | None = None
+    extra: dict = field(default_factory=dict)
+
+    def state(self, name: str) -> np.ndarray:
+        return self.x[:, self.state_names.index(name)]
+
+    def periods_to(self, tol: float) -> int | None:
+        return _first_below(self.periodicity, tol)
+
+    def to_dict(self) -> dict:
+        d = {
+            "model": self.model,
+            "converged": bool(self.converged),
+            "periods": int(self.periods),
+            "control": bool(self.control),
+            "measure": self.measure,
+            "tol": self.tol,
+            "parameters": self.parameters,
+            "state_names": self.state_names,
+            "control_names": self.control_names,
+            "periodicity": self.periodicity,
+            "control_history": self.control_history,
+            "spectral_radius_open_loop": self.spectral_radius_open,
+            "spectral_radius_closed_loop": self.spectral_radius_closed,
+            "spectral_radius_observer": self.spectral_radius_observer,
+            "time": self.t,
+            "states": {n: self.x[:, i] for i, n in enumerate(self.state_names)},
+            "controls": {n: self.u[:, i] for i, n in enumerate(self.control_names)},
+            "discrete_model": {"A": self.A, "B": self.B, "G": self.G, "L": self.L},
+        }
+        d.update(self.extra)
+        return _jsonable(d)
+
+    def to_json(self, path=None, **kw) -> str:
+        text = json.dumps(self.to_dict(), indent=kw.pop("indent", None), **kw)
+        if path is not None:
+            with open(path, "w") as fh:
+                fh.write(text)
+        return text
+
+    def plot(self, path=None, **kw):
+        from .plotting import plot_stabilize
+
+        return plot_stabilize(self, path, **kw)

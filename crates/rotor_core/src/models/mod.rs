@@ -1,6 +1,7 @@
 //! The built-in models and their registry.
 
 pub mod flap;
+pub mod flap_lag_torsion;
 pub mod ground_resonance;
 pub mod inflow;
 
@@ -23,7 +24,7 @@ pub struct ModelInfo {
 
 /// All built-in models.
 pub fn catalogue() -> Vec<&'static ModelInfo> {
-    vec![&flap::INFO, &ground_resonance::INFO]
+    vec![&flap::INFO, &flap_lag_torsion::INFO, &ground_resonance::INFO]
 }
 
 /// Build the built-in model `name` with parameters `params` (unknown names are rejected).

@@ -58,12 +58,10 @@ def random_parameters(rng) -> dict[str, float]:
 
 
 def values(model, derivation, psi, x, theta):
+    """Arguments of the lambdified functions; the SymPy symbols carry the public names, and the
+    model's parameters include the derived lam."""
     pv = model.parameters
-    return (psi, *x, *theta, *[pv[_public(s.name)] for s in derivation.PARAMS])
-
-
-def _public(name: str) -> str:
-    return name  # the SymPy symbols carry the public parameter names
+    return (psi, *x, *theta, *[pv[s.name] for s in derivation.PARAMS])
 
 
 CASES = [pytest.param(seed, id=f"seed{seed}") for seed in range(8)]
@@ -109,10 +107,24 @@ def test_metadata_targets_and_derived_parameters():
     assert (m.n_states, m.n_controls, m.n_constraints) == (6, 3, 3)
     assert m.period == pytest.approx(2 * np.pi, rel=1e-15)
     p = m.parameters
-    for name, v in {"b": 0.10, "cd_over_a": 0.0016, "a": 2 * np.pi, "dpl": 0.10, "P": 1.05**2,
-                    "sigma": 0.1, "gamma": 5.0, "mu": 0.3, "omega_zeta": 0.49,
-                    "omega_theta": 14.1, "CT": 0.003, "J_zeta": 1.01, "J_theta": 0.01,
-                    "alpha_s": 0.0, "beta1c_target": 0.0, "beta1s_target": 0.0}.items():
+    for name, v in {
+        "b": 0.10,
+        "cd_over_a": 0.0016,
+        "a": 2 * np.pi,
+        "dpl": 0.10,
+        "P": 1.05**2,
+        "sigma": 0.1,
+        "gamma": 5.0,
+        "mu": 0.3,
+        "omega_zeta": 0.49,
+        "omega_theta": 14.1,
+        "CT": 0.003,
+        "J_zeta": 1.01,
+        "J_theta": 0.01,
+        "alpha_s": 0.0,
+        "beta1c_target": 0.0,
+        "beta1s_target": 0.0,
+    }.items():
         assert p[name] == pytest.approx(v, rel=1e-15), name
     lam = p["lam"]
     assert lam == pytest.approx(p["CT"] / (2 * np.hypot(p["mu"], lam)), rel=1e-12)
@@ -141,14 +153,29 @@ def test_derivation_flap_limit_is_the_classic_flap_equation(derivation):
     E = d.equations()["E"][0]
     psi = d.PSI
     tb = d.theta0 + d.theta_s * sp.sin(psi) + d.theta_c * sp.cos(psi)
-    sub = {d.zeta: 0, d.zeta_dot: 0, d.zeta_ddot: 0, d.theta: tb, d.theta_dot: sp.diff(tb, psi),
-           d.b: 0, d.cd_over_a: 0, d.J_zeta: 1 + d.J_theta}
+    sub = {
+        d.zeta: 0,
+        d.zeta_dot: 0,
+        d.zeta_ddot: 0,
+        d.theta: tb,
+        d.theta_dot: sp.diff(tb, psi),
+        d.b: 0,
+        d.cd_over_a: 0,
+        d.J_zeta: 1 + d.J_theta,
+    }
     g, mu, lam, P = d.gamma, d.mu, d.lam, d.P
     s = sp.sin(psi)
-    classic = (d.beta_ddot + g / 8 * (1 + sp.Rational(4, 3) * mu * s) * d.beta_dot
-               + (P + g / 8 * (sp.Rational(4, 3) * mu * sp.cos(psi) + mu**2 * sp.sin(2 * psi))) * d.beta
-               - g / 8 * (tb * (1 + sp.Rational(8, 3) * mu * s + 2 * mu**2 * s**2)
-                          - lam * (sp.Rational(4, 3) + 2 * mu * s)))
+    classic = (
+        d.beta_ddot
+        + g / 8 * (1 + sp.Rational(4, 3) * mu * s) * d.beta_dot
+        + (P + g / 8 * (sp.Rational(4, 3) * mu * sp.cos(psi) + mu**2 * sp.sin(2 * psi))) * d.beta
+        - g
+        / 8
+        * (
+            tb * (1 + sp.Rational(8, 3) * mu * s + 2 * mu**2 * s**2)
+            - lam * (sp.Rational(4, 3) + 2 * mu * s)
+        )
+    )
     assert sp.simplify(sp.expand_trig(sp.expand(E.subs(sub) - classic))) == 0
 
 
@@ -166,14 +193,25 @@ def test_derivation_hover_linearisation(derivation):
 
     assert coeff(E[0], d.beta_ddot) == 1
     assert sp.simplify(coeff(E[0], d.beta_dot) - d.gamma / 8) == 0
-    assert sp.simplify(coeff(E[0], d.beta) - (d.P - 1 + d.J_zeta - d.J_theta - d.gamma * d.b / 6)) == 0
+    assert (
+        sp.simplify(coeff(E[0], d.beta) - (d.P - 1 + d.J_zeta - d.J_theta - d.gamma * d.b / 6)) == 0
+    )
     assert coeff(E[1], d.zeta_ddot) == d.J_zeta
-    assert sp.simplify(coeff(E[1], d.zeta_dot)
-                       - (2 * d.dpl * d.omega_zeta + d.gamma * d.cd_over_a / 4)) == 0
+    assert (
+        sp.simplify(
+            coeff(E[1], d.zeta_dot) - (2 * d.dpl * d.omega_zeta + d.gamma * d.cd_over_a / 4)
+        )
+        == 0
+    )
     assert sp.simplify(coeff(E[1], d.zeta) - d.omega_zeta**2) == 0
     # the Coriolis coupling of the lag equation: +2(J_ζ − J_θ) β β' (zeta > 0 lags)
-    assert sp.simplify(sp.diff(E[1], d.beta, d.beta_dot).subs(zero)
-                       - (2 * (d.J_zeta - d.J_theta) - d.gamma * (d.b - 2 * d.mu * sp.cos(d.PSI)) / 6)) == 0
+    assert (
+        sp.simplify(
+            sp.diff(E[1], d.beta, d.beta_dot).subs(zero)
+            - (2 * (d.J_zeta - d.J_theta) - d.gamma * (d.b - 2 * d.mu * sp.cos(d.PSI)) / 6)
+        )
+        == 0
+    )
     # pitch: J_θ θ'' + (J_θ ω_θ² + J_ζ − 1)θ = −(γb²/8)(θ' + β) in hover
     assert coeff(E[2], d.theta_ddot) == d.J_theta
     assert sp.simplify(coeff(E[2], d.theta) - (d.J_theta * d.omega_theta**2 + d.J_zeta - 1)) == 0
@@ -194,5 +232,5 @@ def test_generated_rust_is_the_committed_one(derivation):
         body = [ln.strip() for ln in lines]
         start = rust.index(lines[0])
         end = rust.index(lines[-1], start)
-        committed = [ln.strip() for ln in rust[start:end + len(lines[-1])].split("\n")]
+        committed = [ln.strip() for ln in rust[start : end + len(lines[-1])].split("\n")]
         assert committed == body

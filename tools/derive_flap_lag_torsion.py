@@ -30,7 +30,8 @@ side (``--rhs``) or Rust code for it (``--rust``). Imported, it offers :func:`eq
 from __future__ import annotations
 
 import argparse
-from functools import lru_cache
+from functools import cache
+from pathlib import Path
 
 import sympy as sp
 
@@ -77,7 +78,9 @@ def _tvec(v, n):
 
 def _sin(x, n):
     """Taylor polynomial of sin(eps x) through eps^n."""
-    return sum((-1) ** k * (EPS * x) ** (2 * k + 1) / sp.factorial(2 * k + 1) for k in range((n + 1) // 2))
+    return sum(
+        (-1) ** k * (EPS * x) ** (2 * k + 1) / sp.factorial(2 * k + 1) for k in range((n + 1) // 2)
+    )
 
 
 def _cos(x, n):
@@ -91,7 +94,7 @@ def _ddpsi(e):
 
 
 # --------------------------------------------------------------------------- kinematics
-@lru_cache(maxsize=None)
+@cache
 def kinematics():
     """Frames, angular velocity and section velocities, as polynomials in EPS (scaled states).
 
@@ -119,14 +122,23 @@ def kinematics():
     U_T = _trunc(-w.dot(ey2), 3)  # tangential, towards the leading edge
     U_P = _trunc(-w.dot(ez2), 3)  # perpendicular, down through the blade
     omega_x = _trunc(omega.dot(ex2), 3)  # section rotation rate about the feathering axis
-    return dict(
-        ex2=ex2, ey2=ey2, ez2=ez2, exb=exb, eyb=eyb, ezb=ezb,
-        omega=omega, v_point=v_point, U_T=U_T, U_P=U_P, omega_x=omega_x,
-    )
+    return {
+        "ex2": ex2,
+        "ey2": ey2,
+        "ez2": ez2,
+        "exb": exb,
+        "eyb": eyb,
+        "ezb": ezb,
+        "omega": omega,
+        "v_point": v_point,
+        "U_T": U_T,
+        "U_P": U_P,
+        "omega_x": omega_x,
+    }
 
 
 # --------------------------------------------------------------------------- equations
-@lru_cache(maxsize=None)
+@cache
 def equations():
     """Lagrange's equations E_q = 0 (q = beta, zeta, theta), split into their parts.
 
@@ -142,8 +154,12 @@ def equations():
     w1, w2, w3 = (_trunc(om.dot(e), NMAX) for e in (kin["exb"], kin["eyb"], kin["ezb"]))
     # kinetic energy / (J_beta Omega^2), principal inertias (J_theta, 1, J_zeta)
     T = _trunc(
-        sp.Rational(1, 2) * (J_theta * _trunc(w1**2, NMAX + 1) + _trunc(w2**2, NMAX + 1)
-                             + J_zeta * _trunc(w3**2, NMAX + 1)),
+        sp.Rational(1, 2)
+        * (
+            J_theta * _trunc(w1**2, NMAX + 1)
+            + _trunc(w2**2, NMAX + 1)
+            + J_zeta * _trunc(w3**2, NMAX + 1)
+        ),
         NMAX + 1,
     )
     # potential: springs; K_beta/(Omega^2 J_beta) = P - 1 (the centrifugal stiffness of the
@@ -165,7 +181,7 @@ def equations():
     e = EPS
     f_z = _trunc(U_T**2 * e * theta - U_P * U_T + b * om_x * U_T, 2)  # normal to the blade, up
     f_x = _trunc(U_P * U_T * e * theta - U_P**2 + b * om_x * U_P + e**2 * cd_over_a * U_T**2, 3)
-    m = _trunc(-b**2 / 2 * U_T * om_x, 2)  # thin-airfoil moment about the quarter chord
+    m = _trunc(-(b**2) / 2 * U_T * om_x, 2)  # thin-airfoil moment about the quarter chord
     # generalized forces by partial velocities: force f_z e_z'' - f_x e_y'' at the feathering
     # axis, moment m e_x''; (gamma/2) int_0^1 (...) dr
     Q_aero = []
@@ -187,15 +203,23 @@ def equations():
     structure = [sp.expand(x) for x in structure]
     Q_aero = [sp.expand(x.subs(one)) for x in Q_aero]
     E = [sp.expand(inertia[n] + structure[n] - Q_aero[n]) for n in range(3)]
-    return dict(
-        T=T.subs(one), inertia=inertia, structure=structure, Q_aero=Q_aero, E=E,
-        f_z=f_z.subs(one), f_x=f_x.subs(one), m=m.subs(one),
-        U_T=U_T.subs(one), U_P=U_P.subs(one), omega_x=om_x.subs(one),
-        CT_over_sigma_a=sp.expand(ct_sa.subs(one)),
-    )
+    return {
+        "T": T.subs(one),
+        "inertia": inertia,
+        "structure": structure,
+        "Q_aero": Q_aero,
+        "E": E,
+        "f_z": f_z.subs(one),
+        "f_x": f_x.subs(one),
+        "m": m.subs(one),
+        "U_T": U_T.subs(one),
+        "U_P": U_P.subs(one),
+        "omega_x": om_x.subs(one),
+        "CT_over_sigma_a": sp.expand(ct_sa.subs(one)),
+    }
 
 
-@lru_cache(maxsize=None)
+@cache
 def accelerations():
     """(beta'', zeta'', theta'') solved from E = 0 consistently with the ordering.
 
@@ -300,6 +324,68 @@ def format_equations() -> str:
     return "\n".join(lines)
 
 
+_PRETTY = {
+    beta: "β",
+    beta_dot: "β'",
+    beta_ddot: "β''",
+    zeta: "ζ",
+    zeta_dot: "ζ'",
+    zeta_ddot: "ζ''",
+    theta: "θ",
+    theta_dot: "θ'",
+    theta_ddot: "θ''",
+    theta0: "θ0",
+    theta_s: "θs",
+    theta_c: "θc",
+    b: "b",
+    cd_over_a: "cda",
+    dpl: "dpl",
+    P: "P",
+    gamma: "γ",
+    mu: "μ",
+    omega_zeta: "ωζ",
+    omega_theta: "ωθ",
+    J_zeta: "Jζ",
+    J_theta: "Jθ",
+    lam: "λ",
+    PSI: "ψ",
+}
+
+
+def _pretty(e) -> str:
+    """A compact plain-text rendering with Greek names (cda = c_d/a, s = sinψ, c = cosψ)."""
+    e = sp.expand(sp.expand_trig(e)).xreplace(_TRIG)
+    names = {k: sp.Symbol(v) for k, v in _PRETTY.items()}
+    txt = sp.sstr(sp.factor_terms(e.xreplace(names)), order="none")
+    return txt.replace("**", "^").replace("*", "·")
+
+
+def format_markdown() -> str:
+    """The equations as Markdown code blocks: each line one monomial in the motion variables
+    with its coefficient (s = sinψ, c = cosψ, cda = c_d/a)."""
+    eq = equations()
+    gens = list(QDD) + list(Q) + list(QD) + list(CONTROLS) + [lam]
+    blocks = []
+    titles = ["Flap", "Lag", "Pitch"]
+    for n in range(3):
+        lines = [
+            f"{titles[n]} equation (kept to O(ε^{ORDER[n]})):",
+            "",
+            "    inertia and structure",
+        ]
+        for mono, coef in _collect_terms(eq["inertia"][n] + eq["structure"][n], gens):
+            lines.append(f"      + [{_pretty(coef)}] {_pretty(mono)}")
+        lines.append("    = aerodynamic generalized force")
+        for mono, coef in _collect_terms(eq["Q_aero"][n], gens):
+            lines.append(f"      + [{_pretty(coef)}] {_pretty(mono)}")
+        blocks.append("\n".join(lines))
+    lines = ["Blade-element C_T/(σa) integrand:", ""]
+    for mono, coef in _collect_terms(eq["CT_over_sigma_a"], gens):
+        lines.append(f"      + [{_pretty(coef)}] {_pretty(mono)}")
+    blocks.append("\n".join(lines))
+    return "\n\n".join(blocks)
+
+
 # Rust names for the symbols (snake case; P is a keyword-free but non-snake name)
 _RUST_NAMES = {P: "p", J_zeta: "j_zeta", J_theta: "j_theta"}
 
@@ -341,7 +427,9 @@ def _rust_expr(e) -> str:
     raise ValueError(f"cannot print {e!r} as Rust")
 
 
-RUST_BEGIN = "// ---- BEGIN GENERATED {name}: tools/derive_flap_lag_torsion.py --write-rust; do not edit ----"
+RUST_BEGIN = (
+    "// ---- BEGIN GENERATED {name}: tools/derive_flap_lag_torsion.py --write-rust; do not edit ----"
+)
 RUST_END = "// ---- END GENERATED {name} ----"
 
 _PARAM_RUST = [_RUST_NAMES.get(x, str(x)) for x in PARAMS]
@@ -402,37 +490,48 @@ def rust_code():
 
 def write_rust(path):
     """Replace the generated blocks in the Rust model file ``path`` (keeping their indentation)."""
-    text = open(path).read()
+    text = Path(path).read_text()
     blocks = rust_code().split("\n\n")
     for name, block in zip(("rhs", "thrust"), blocks):
         begin, end = RUST_BEGIN.format(name=name), RUST_END.format(name=name)
         i, j = text.index(begin), text.index(end) + len(end)
-        indent = text[text.rindex("\n", 0, i) + 1:i]
+        indent = text[text.rindex("\n", 0, i) + 1 : i]
         lines = block.split("\n")
         text = text[:i] + ("\n" + indent).join(lines) + text[j:]
-    open(path, "w").write(text)
+    Path(path).write_text(text)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--equations", action="store_true", help="print the equations of motion (default)")
+    ap.add_argument(
+        "--equations", action="store_true", help="print the equations of motion (default)"
+    )
+    ap.add_argument("--markdown", action="store_true", help="print the equations for the docs")
     ap.add_argument("--rhs", action="store_true", help="print the first-order right-hand side")
     ap.add_argument("--rust", action="store_true", help="print Rust code for the right-hand side")
     ap.add_argument("--loads", action="store_true", help="print the section velocities and loads")
-    ap.add_argument("--write-rust", metavar="PATH", help="refresh the generated blocks of the Rust model file")
+    ap.add_argument(
+        "--write-rust", metavar="PATH", help="refresh the generated blocks of the Rust model file"
+    )
     args = ap.parse_args(argv)
     if args.loads:
         eq = equations()
         for key in ("U_T", "U_P", "omega_x", "f_z", "f_x", "m"):
             print(f"{key} = {eq[key]}")
     if args.rhs:
-        for name, e in zip(["beta", "beta_dot", "zeta", "zeta_dot", "theta", "theta_dot"], first_order_rhs()):
+        for name, e in zip(
+            ["beta", "beta_dot", "zeta", "zeta_dot", "theta", "theta_dot"], first_order_rhs()
+        ):
             print(f"d({name})/dpsi = {e}\n")
     if args.rust:
         print(rust_code())
     if args.write_rust:
         write_rust(args.write_rust)
-    if args.equations or not (args.rhs or args.rust or args.loads or args.write_rust):
+    if args.markdown:
+        print(format_markdown())
+    if args.equations or not (
+        args.rhs or args.rust or args.loads or args.write_rust or args.markdown
+    ):
         print(format_equations())
 
 

@@ -42,11 +42,12 @@ impl Floquet {
             b.norm().partial_cmp(&a.norm()).unwrap_or(std::cmp::Ordering::Equal).then(b.im.partial_cmp(&a.im).unwrap_or(std::cmp::Ordering::Equal))
         });
         let multipliers: Vec<c64> = order.iter().map(|&i| vals[i]).collect();
-        let eigenvectors = Mat::<c64>::from_fn(n, n, |r, c| {
+        let mut eigenvectors = Mat::<c64>::from_fn(n, n, |r, c| {
             let col = order[c];
             let norm: f64 = (0..n).map(|k| u[(k, col)].norm_sqr()).sum::<f64>().sqrt();
             u[(r, col)] * c64::new(1.0 / norm.max(1e-300), 0.0)
         });
+        repair_repeated(phi, &multipliers, &mut eigenvectors)?;
         let exponents = multipliers
             .iter()
             .map(|z| {
@@ -66,6 +67,51 @@ impl Floquet {
     }
 }
 
+/// ‖Φv − λv‖ for unit v.
+fn eig_residual(phi: MatRef<'_, f64>, lambda: c64, v: &Mat<c64>, col: usize) -> f64 {
+    let n = phi.nrows();
+    (0..n)
+        .map(|i| {
+            let mut s = -lambda * v[(i, col)];
+            for k in 0..n {
+                s += v[(k, col)] * phi[(i, k)];
+            }
+            s.norm_sqr()
+        })
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The eigen-solver's vectors can be wrong for a repeated multiplier (faer 0.24 returns a
+/// non-eigenvector for the second of a pair). Where a vector's residual is poor, replace the
+/// vectors of its cluster of equal multipliers by an orthonormal basis of the numerical null
+/// space of Φ − λI (the right singular vectors of its smallest singular values).
+fn repair_repeated(phi: MatRef<'_, f64>, mult: &[c64], vecs: &mut Mat<c64>) -> Result<()> {
+    let n = phi.nrows();
+    let scale = phi.norm_l2().max(1e-300);
+    let tol = 1e-8 * scale;
+    let mut done = vec![false; n];
+    for i in 0..n {
+        if done[i] || eig_residual(phi, mult[i], vecs, i) <= tol {
+            continue;
+        }
+        let cluster: Vec<usize> = (0..n)
+            .filter(|&j| !done[j] && (mult[j] - mult[i]).norm() <= 1e-6 * mult[i].norm().max(1e-3))
+            .collect();
+        let shifted = Mat::<c64>::from_fn(n, n, |r, c| c64::new(phi[(r, c)], 0.0) - if r == c { mult[i] } else { c64::new(0.0, 0.0) });
+        let svd = shifted.svd().map_err(|e| Error::Linalg(format!("SVD failed: {e:?}")))?;
+        let v = svd.V();
+        for (k, &j) in cluster.iter().enumerate() {
+            let src = n - 1 - k;
+            for r in 0..n {
+                vecs[(r, j)] = v[(r, src)];
+            }
+            done[j] = true;
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -78,5 +124,27 @@ mod tests {
         assert!((f.exponents[0].im.abs() - w / 2.0).abs() < 1e-14);
         assert!(f.multipliers[0].im > 0.0);
         assert!(f.is_stable());
+    }
+
+    #[test]
+    fn repeated_multiplier_gets_true_eigenvectors() {
+        // Φ = blockdiag(R, R) with the same rotation twice: each multiplier is double.
+        let (c, s) = (0.8f64 * 0.3f64.cos(), 0.8f64 * 0.3f64.sin());
+        let mut phi = Mat::<f64>::zeros(5, 5);
+        for b in [0, 2] {
+            phi[(b, b)] = c;
+            phi[(b, b + 1)] = -s;
+            phi[(b + 1, b)] = s;
+            phi[(b + 1, b + 1)] = c;
+        }
+        phi[(4, 4)] = 0.1;
+        let f = Floquet::new(phi.as_ref(), 1.0).unwrap();
+        for k in 0..5 {
+            assert!(eig_residual(phi.as_ref(), f.multipliers[k], &f.eigenvectors, k) < 1e-12, "mode {k}");
+        }
+        // the pair's two vectors span the eigenspace (are independent)
+        let dot: c64 = (0..5).map(|r| f.eigenvectors[(r, 0)].conj() * f.eigenvectors[(r, 1)]).sum();
+        assert!((f.multipliers[0] - f.multipliers[1]).norm() < 1e-12);
+        assert!(dot.norm() < 1.0 - 1e-6);
     }
 }

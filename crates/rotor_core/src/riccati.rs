@@ -173,7 +173,7 @@ pub fn dare(a: MatRef<'_, f64>, b: MatRef<'_, f64>, q: MatRef<'_, f64>, r: MatRe
         let p_new = &p + &dp;
         let (res_new, g_new) = residual_and_gain(a, b, q, r, p_new.as_ref())?;
         let rel_new = res_new.norm_l2() / p_new.norm_l2().max(1.0);
-        if !(rel_new < rel) {
+        if rel_new.partial_cmp(&rel) != Some(std::cmp::Ordering::Less) {
             break;
         }
         p = p_new;

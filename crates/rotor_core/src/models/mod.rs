@@ -8,6 +8,9 @@ pub mod inflow;
 use crate::error::{Error, Result};
 use crate::model::{Model, ParamSpec};
 
+/// Builds a model from (name, value) pairs and a variant name.
+pub type Builder = fn(&[(String, f64)], &str) -> Result<Box<dyn Model>>;
+
 /// A built-in model's entry in the registry.
 pub struct ModelInfo {
     /// Public name (`rotortrim trim NAME`).
@@ -19,7 +22,7 @@ pub struct ModelInfo {
     /// Option sets the model offers (e.g. constraint sets); the first is the default.
     pub variants: &'static [&'static str],
     /// Build the model from (name, value) pairs and a variant ("" for the default).
-    pub build: fn(&[(String, f64)], &str) -> Result<Box<dyn Model>>,
+    pub build: Builder,
 }
 
 /// All built-in models.

@@ -30,6 +30,7 @@ from .results import StabilizeResult, TrimResult
 from .riccati import LQR, dare, dlqr, observer_gain, place
 from .simulate import discrete_model, jacobian, period_map, set_threads, trajectory
 from .stabilize import stabilize
+from .sweep import SweepResult, read_sweep, sweep
 
 __version__ = "0.1.0"
 
@@ -38,5 +39,6 @@ __all__ = [
     "dare", "dlqr", "observer_gain", "place", "LQR", "period_map", "trajectory", "jacobian",
     "discrete_model", "set_threads", "TrimResult", "StabilizeResult", "FloquetResult",
     "RotortrimError", "InputError", "DimensionError", "ParameterError", "LinearAlgebraError",
-    "RiccatiError", "SimulationDiverged", "TrimNotConverged",
+    "RiccatiError", "SimulationDiverged", "TrimNotConverged", "sweep", "SweepResult",
+    "read_sweep",
 ]

@@ -5,6 +5,10 @@
                          [--max-periods N] [--tol X] [--json FILE] [--plot FILE] [--quiet]
     rotortrim floquet MODEL [--set ...] [--json FILE]
     rotortrim stabilize MODEL [--measure ...] [--no-control] [--periods N] [--json FILE] [--plot FILE]
+    rotortrim sweep MODEL --grid NAME=START:STOP:COUNT [--grid ...] [--set ...] [--task floquet]
+                          --out FILE [--backend local|dask] [--scheduler ADDRESS] [--workers N]
+                          [--resume] [--quiet]
+    rotortrim plot-sweep FILE [--y max_multiplier|...] [--out PNG]
     rotortrim paper --out DIR
 
 Progress goes to stderr on a terminal only; results go to stdout. Bad input exits with status 2
@@ -21,6 +25,7 @@ import numpy as np
 
 from . import models as _models
 from .errors import RotortrimError
+from .sweep import cmd_plot_sweep, cmd_sweep
 
 EXIT_NOT_CONVERGED = 1
 EXIT_BAD_INPUT = 2
@@ -230,6 +235,37 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--plot", metavar="FILE")
     s.add_argument("--quiet", action="store_true")
 
+    sw = sub.add_parser("sweep", help="trim/Floquet/stabilize over a parameter grid, rows "
+                        "written as each case finishes")
+    common(sw)
+    sw.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:COUNT",
+                    help="a swept parameter (repeatable; several give their product); also "
+                    "NAME=v1,v2,...")
+    sw.add_argument("--task", default="floquet", choices=["trim", "floquet", "stabilize"])
+    sw.add_argument("--out", required=True, metavar="FILE", help="the sweep file (.csv)")
+    sw.add_argument("--backend", default="local", choices=["local", "dask"])
+    sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="dask scheduler address (default: start a LocalCluster)")
+    sw.add_argument("--workers", type=int, default=None,
+                    help="worker processes (default: the cores; dask LocalCluster: 2)")
+    sw.add_argument("--resume", action="store_true", help="skip the cases already in FILE")
+    sw.add_argument("--no-warm-start", action="store_true",
+                    help="start every case cold (no continuation along the grid)")
+    sw.add_argument("--compare-cold", action="store_true",
+                    help="also run warm-started cases cold, to report the periods saved")
+    sw.add_argument("--samples", type=int, default=None, help="samples per period")
+    sw.add_argument("--tol", type=float, default=None)
+    sw.add_argument("--max-periods", type=int, default=None)
+    sw.add_argument("--method", default=None, choices=["autopilot", "newton"])
+    sw.add_argument("--quiet", action="store_true")
+
+    ps = sub.add_parser("plot-sweep", help="plot a sweep file: a line for one swept parameter, "
+                        "a heat map for two, |multiplier| = 1 marked")
+    ps.add_argument("file", help="a sweep file written by `rotortrim sweep`")
+    ps.add_argument("--y", default="max_multiplier", help="the column to plot")
+    ps.add_argument("--x", default=None, help="the swept parameter on the x axis")
+    ps.add_argument("--out", default=None, metavar="PNG", help="default: FILE with .png")
+
     pp = sub.add_parser("paper", help="reproduce the paper's cases and figures")
     pp.add_argument("--out", default="paper-out", help="output directory")
     pp.add_argument("--quiet", action="store_true")
@@ -237,7 +273,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 COMMANDS = {"models": cmd_models, "trim": cmd_trim, "floquet": cmd_floquet,
-            "stabilize": cmd_stabilize}
+            "stabilize": cmd_stabilize, "sweep": cmd_sweep,
+            "plot-sweep": cmd_plot_sweep}
 
 
 def main(argv=None) -> int:

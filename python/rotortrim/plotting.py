@@ -99,3 +99,88 @@ def plot_stabilize(result, path=None, *, outputs=("pitch", "roll"), overlay=None
         fig.savefig(path, dpi=130)
         plt.close(fig)
     return fig
+
+
+def _boundary(y: str):
+    """The stability boundary of a sweep column: |Λ| = 1 for multipliers, zero damping."""
+    if y == "max_multiplier" or y.startswith("multiplier_") or y.endswith("_radius"):
+        return 1.0, r"$|\Lambda| = 1$ (unit circle)"
+    if y.startswith("damping_"):
+        return 0.0, r"zero damping ($|\Lambda| = 1$)"
+    return None, None
+
+
+def plot_sweep(result, path=None, *, y: str = "max_multiplier", x: str | None = None,
+               title: str | None = None):
+    """A stability map of a sweep: ``y`` against one swept parameter (a line, the unstable
+    intervals shaded) or a heat map over two (the boundary drawn as a contour), with the
+    unit-circle boundary |Λ| = 1 (or zero damping) marked and failed cases crossed."""
+    from .errors import InputError
+    from .sweep import _band_scan
+
+    plt = _plt()
+    swept = list(result.swept)
+    if x is not None:
+        if x not in swept:
+            raise InputError(f"--x {x!r} is not a swept parameter; swept: {', '.join(swept)}")
+        swept.remove(x)
+        swept.insert(0, x)
+    if not 1 <= len(swept) <= 2:
+        raise InputError(f"plot-sweep draws one or two swept parameters; this sweep has "
+                         f"{len(swept)}{': ' + ', '.join(swept) if swept else ''}")
+    v = result.column(y)
+    err = np.array([bool(r.get("error")) for r in result.rows])
+    level, level_label = _boundary(y)
+    fig, ax = plt.subplots(figsize=(7.5, 4.8), constrained_layout=True)
+    if len(swept) == 1:
+        p = swept[0]
+        xs = result.column(p)
+        order = np.argsort(xs, kind="stable")
+        xs, v, err = xs[order], v[order], err[order]
+        ax.plot(xs, v, "o-", ms=3.5, label=y)
+        if level is not None:
+            ax.axhline(level, color="k", ls="--", lw=1, label=level_label)
+            sign = 1.0 if level == 1.0 else -1.0  # unstable: |Λ| above 1, damping below 0
+            for k, (lo, hi) in enumerate(_band_scan(xs, sign * v, sign * level)):
+                ax.axvspan(xs[0] if lo is None else lo, xs[-1] if hi is None else hi,
+                           color="tab:red", alpha=0.15, lw=0, label="unstable" if k == 0 else None)
+        if err.any():
+            base = np.nanmin(v) if np.isfinite(v).any() else 0.0
+            ax.plot(xs[err], np.full(err.sum(), base), "x", color="tab:red", ms=7,
+                    label="failed case")
+        ax.set_xlabel(p)
+        ax.set_ylabel(y)
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    else:
+        p, q = swept
+        xs, ys = result.column(p), result.column(q)
+        ux, uy = np.unique(xs), np.unique(ys)
+        Z = np.full((len(uy), len(ux)), np.nan)
+        for xi, yi, vi in zip(xs, ys, v):
+            Z[np.searchsorted(uy, yi), np.searchsorted(ux, xi)] = vi
+        norm = None
+        if level is not None and np.isfinite(Z).any() and np.nanmin(Z) < level < np.nanmax(Z):
+            from matplotlib.colors import TwoSlopeNorm
+
+            norm = TwoSlopeNorm(vcenter=level, vmin=np.nanmin(Z), vmax=np.nanmax(Z))
+        cmap = ("RdBu_r" if level == 1.0 else "RdBu") if norm is not None else "viridis"
+        mesh = ax.pcolormesh(ux, uy, Z, shading="nearest", cmap=cmap, norm=norm)
+        fig.colorbar(mesh, ax=ax, label=y)
+        if level is not None and len(ux) > 1 and len(uy) > 1 and np.isfinite(Z).any() \
+                and np.nanmin(Z) < level < np.nanmax(Z):
+            cs = ax.contour(ux, uy, Z, levels=[level], colors="k", linewidths=1.6)
+            ax.clabel(cs, fmt={level: "|Λ| = 1" if level == 1.0 else "damping 0"},
+                      fontsize=8)
+        if err.any():
+            ax.plot(xs[err], ys[err], "x", color="tab:red", ms=7, label="failed case")
+            ax.legend(fontsize=8)
+        ax.set_xlabel(p)
+        ax.set_ylabel(q)
+    fig.suptitle(title or f"{y} over {' × '.join(swept)}"
+                 + (f" ({level_label} marked)" if level is not None else ""), fontsize=10)
+    if path is not None:
+        fig.savefig(path, dpi=130)
+        plt.close(fig)
+    return fig
+

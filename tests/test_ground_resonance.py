@@ -59,12 +59,9 @@ def _simple(mu, sep=1e-6):
     return [k for k in range(len(mu)) if d[k].min() > sep]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the core's eigen-decomposition (faer 0.24 Mat::eigen, floquet.rs) returns, for a "
-    "repeated complex multiplier pair, a second vector that is not an eigenvector",
-)
 def test_floquet_eigenvectors_of_the_repeated_lag_multiplier():
+    """faer 0.24's Mat::eigen returns, for a repeated multiplier, a second vector that is not an
+    eigenvector; floquet.rs repairs such clusters from the null space of Φ − λI."""
     res = rotortrim.floquet(rotortrim.models.ground_resonance(inoperative=0))
     phi, mu, v = res.monodromy, res.multipliers, res.eigenvectors
     assert len(_simple(mu)) < len(mu)  # the collective/differential double multiplier

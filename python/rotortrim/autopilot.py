@@ -8,7 +8,7 @@ from typing import Callable
 import numpy as np
 
 from ._validate import positive_float, positive_int, vector
-from .errors import InputError, TrimNotConverged
+from .errors import InputError, SimulationDiverged, TrimNotConverged, noting
 from .floquet import floquet_of_monodromy
 from .model import as_model
 from .observer import Estimator, measurement_matrix
@@ -69,6 +69,8 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
     theta = np.zeros(m) if controls0 is None else vector(controls0, m, "controls0")
     x = np.zeros(n) if x0 is None else vector(x0, n, "x0")
     sampling = dict(steps_per_period=steps_per_period, samples_per_period=samples_per_period)
+    if observer not in ("current", "paper"):
+        raise InputError(f"observer must be 'current' or 'paper', not {observer!r}")
     if method == "newton":
         from .shooting import newton_trim
 
@@ -80,7 +82,8 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
     else:
         raise InputError(f"method must be 'autopilot' or 'newton', not {method!r}")
     if floquet and res.converged:
-        jr = jacobian_full(model, res.x0, res.controls, **sampling)
+        with noting(f"while computing the Floquet multipliers of the trim of '{model.name}'"):
+            jr = jacobian_full(model, res.x0, res.controls, **sampling)
         res.periods_simulated += 2 * (n + m) + 1
         res.floquet = floquet_of_monodromy(jr.J[:n, :n] + np.eye(n),
                                            model.period / samples_per_period, model.state_names)
@@ -97,7 +100,9 @@ def _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer_kind, 
                progress):
     n, m = model.n_states, model.n_controls
     d = model.targets
-    jr = jacobian_full(model, x, theta, **sampling)
+    with noting(f"while computing the Jacobian of '{model.name}' at the initial guess (period 1 "
+                f"of the trim)"):
+        jr = jacobian_full(model, x, theta, **sampling)
     A, B = discrete_model(jr.J, n)
     lqr = dlqr(A, B, Q, R)
     G = lqr.G
@@ -115,7 +120,15 @@ def _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer_kind, 
     k = 0
     for k in range(1, max_periods + 1):
         if k > 1:
-            x_next, g = period_map(model, x, theta, **sampling)
+            try:
+                with noting(f"in period {k} of the trim of '{model.name}' (controls {theta})"):
+                    x_next, g = period_map(model, x, theta, **sampling)
+            except SimulationDiverged as exc:
+                # keep what was computed: the history up to the period that diverged
+                exc.result = _result(model, "autopilot", False, k - 1, history, x, errors,
+                                     periodicity, tol, measure_name, est, observer_kind, A, B, G,
+                                     L, lqr)
+                raise
         e = g - d
         dx = x_next - x
         errors.append(e)
@@ -132,14 +145,23 @@ def _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer_kind, 
         dtheta = -G @ zhat
         theta = theta + dtheta
         x = x_next
+    return _result(model, "autopilot", converged, k, history, x, errors, periodicity, tol,
+                   measure_name, est, observer_kind, A, B, G, L, lqr)
+
+
+def _result(model, method, converged, k, history, x, errors, periodicity, tol, measure_name, est,
+            observer_kind, A, B, G, L, lqr) -> TrimResult:
+    n, m = model.n_states, model.n_controls
+    extra = {"closed_loop_spectral_radius": float(np.max(np.abs(lqr.closed_loop_eigenvalues))),
+             "gain_max": float(np.abs(G).max())}
+    if est is not None:
+        extra["observer_spectral_radius"] = float(np.max(np.abs(np.linalg.eigvals(est.Ac))))
     return TrimResult(
-        model=model.name, method="autopilot", converged=converged, iterations=k,
-        controls=history[-1], x0=x, trim_errors=np.array(errors), periodicity=np.array(periodicity),
-        control_history=np.array(history), tol=tol, control_names=model.control_names,
-        constraint_names=model.constraint_names, state_names=model.state_names,
-        parameters=model.parameters, measure=measure_name,
+        model=model.name, method=method, converged=converged, iterations=k,
+        controls=history[-1] if history else np.zeros(m), x0=x, trim_errors=np.array(errors),
+        periodicity=np.array(periodicity), control_history=np.array(history), tol=tol,
+        control_names=model.control_names, constraint_names=model.constraint_names,
+        state_names=model.state_names, parameters=model.parameters, measure=measure_name,
         observer=None if est is None else observer_kind, A=A, B=B, G=G, L=L,
-        periods_simulated=k + 2 * (n + m),
-        extra={"closed_loop_spectral_radius": float(np.max(np.abs(lqr.closed_loop_eigenvalues))),
-               "gain_norm": float(np.abs(G).max())},
+        periods_simulated=k + 2 * (n + m), extra=extra,
     )

@@ -16,6 +16,8 @@ class                      raised when                                 also a
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import numpy as np
 
 
@@ -45,7 +47,14 @@ class RiccatiError(LinearAlgebraError):
 
 
 class SimulationDiverged(RotortrimError, FloatingPointError):
-    """The simulation produced a non-finite state or one beyond the model's bound."""
+    """The simulation produced a non-finite state or one beyond the model's bound.
+
+    When raised by a trim or a stabilization, ``.result`` holds the history up to the period
+    that diverged (nothing computed is lost)."""
+
+    def __init__(self, message: str, result=None):
+        super().__init__(message)
+        self.result = result
 
 
 class TrimNotConverged(RotortrimError, RuntimeError):
@@ -54,6 +63,17 @@ class TrimNotConverged(RotortrimError, RuntimeError):
     def __init__(self, message: str, result=None):
         super().__init__(message)
         self.result = result
+
+
+@contextmanager
+def noting(note: str):
+    """Add ``note`` (e.g. the period of a trim) to any exception passing through."""
+    try:
+        yield
+    except Exception as exc:
+        if hasattr(exc, "add_note"):  # Python ≥ 3.11
+            exc.add_note(note)
+        raise
 
 
 __all__ = [

@@ -7,7 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from ._validate import any_matrix, positive_int, vector
+from ._validate import any_matrix, positive_float, positive_int, vector
+from .errors import InputError
 from .model import Model, as_model
 
 #: Threads for the Jacobian's columns; None = rayon's default (RAYON_NUM_THREADS or all cores).
@@ -81,7 +82,8 @@ def jacobian_full(model, x0, controls, *, steps_per_period=None, samples_per_per
     x0 = vector(x0, model.n_states, "x0")
     th = vector(controls, model.n_controls, "controls")
     if difference not in ("central", "forward"):
-        raise ValueError(f"difference must be 'central' or 'forward', not {difference!r}")
+        raise InputError(f"difference must be 'central' or 'forward', not {difference!r}")
+    rel_step = None if rel_step is None else positive_float(rel_step, "rel_step")
     threads = _THREADS if threads is None else positive_int(threads, "threads")
     J, F, x1, g = _core.jacobian(model._core, x0, th, steps, samples, difference == "central",
                                  rel_step, not parallel, threads)

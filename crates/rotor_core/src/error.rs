@@ -50,9 +50,9 @@ pub enum Error {
         valid: Vec<String>,
     },
     /// The simulation produced a non-finite state or left its bound.
-    #[error("simulation diverged in period {period} at t = {t:.6}: {reason}")]
+    #[error("simulation diverged at t = {t:.6} into the sampling interval: {reason}")]
     Diverged {
-        /// Period index (0-based within the call).
+        /// Period index within the call, when the caller knows it (0 otherwise).
         period: usize,
         /// Time at which it was detected.
         t: f64,
@@ -60,7 +60,7 @@ pub enum Error {
         reason: String,
     },
     /// The model's own code failed.
-    #[error("model '{model}' failed in period {period} at t = {t:.6}: {source}")]
+    #[error("model '{model}' failed at t = {t:.6} into the sampling interval: {source}")]
     Model {
         /// The model's name.
         model: String,

@@ -1,0 +1,51 @@
+"""Every command and snippet the README shows runs (the pip set-up lines are what CI itself runs)."""
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+
+
+def blocks(lang):
+    return re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
+
+
+def commands():
+    out = []
+    for block in blocks("bash"):
+        for line in block.splitlines():
+            line = line.split("  #")[0].strip()
+            for part in line.split("&&"):
+                part = part.strip()
+                if part.startswith("rotortrim"):
+                    out.append(part)
+    return out
+
+
+def test_readme_has_the_two_setup_commands():
+    setup = [c for b in blocks("bash") for c in b.splitlines() if c.startswith("pip install")]
+    assert setup == ['pip install . && rotortrim paper --out paper-out',
+                     'pip install ".[test]" && python -m pytest']
+
+
+def test_python_snippet_runs(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (code,) = blocks("python")
+    exec(compile(code, "README.md", "exec"), {})
+    assert (tmp_path / "trim.json").exists() and (tmp_path / "trim.png").exists()
+
+
+@pytest.mark.parametrize("cmd", commands())
+def test_cli_command_runs(cmd, tmp_path):
+    args = shlex.split(cmd)[1:]
+    p = subprocess.run([sys.executable, "-m", "rotortrim.cli", *args], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=900,
+                       env={**os.environ, "MPLBACKEND": "Agg"})
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert p.stdout.strip()

@@ -1,0 +1,56 @@
+"""The paper's flap-lag-torsion cases (Figs. 1 and 2) and the `rotortrim paper` job."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import rotortrim
+from rotortrim.paper import UNSTABLE
+
+
+@pytest.fixture(scope="module")
+def newton_case1():
+    return rotortrim.trim(rotortrim.models.flap_lag_torsion(), method="newton", tol=1e-10)
+
+
+@pytest.mark.parametrize("measure", ["all", "trim-errors"])
+def test_cases_1_and_2_trim_from_zero_like_the_paper(measure, newton_case1):
+    res = rotortrim.trim(rotortrim.models.flap_lag_torsion(), measure=measure, tol=1e-6)
+    assert res.converged
+    assert res.periods_to(1e-3) <= 25  # "after about 20 iterations, the system is trimmed"
+    assert res.floquet.stable  # the baseline is inherently stable
+    np.testing.assert_allclose(res.controls, newton_case1.controls, atol=1e-5)
+    np.testing.assert_allclose(res.x0, newton_case1.x0, atol=1e-5)
+    tight = rotortrim.trim(rotortrim.models.flap_lag_torsion(), measure=measure, tol=1e-9,
+                           max_periods=300, floquet=False)
+    np.testing.assert_allclose(tight.controls, newton_case1.controls, atol=1e-6)
+
+
+def test_case3_has_a_lag_pair_outside_the_unit_circle():
+    res = rotortrim.trim(rotortrim.models.flap_lag_torsion(**UNSTABLE), method="newton",
+                         tol=1e-10)
+    assert res.converged
+    fl = res.floquet
+    outside = [(z, lab) for z, lab in zip(fl.multipliers, fl.labels) if abs(z) > 1]
+    assert len(outside) == 2 and all(lab == "lag" for _, lab in outside)
+    assert abs(outside[0][0].imag) > 0 and np.isclose(outside[0][0], np.conj(outside[1][0]))
+
+
+def test_paper_job_writes_figures_and_table(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "rotortrim.cli", "paper", "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=900,
+                       env={**os.environ, "MPLBACKEND": "Agg"})
+    assert p.returncode == 0, p.stderr
+    for name in ("fig1_case1.png", "fig1b_case2_vs_case1.png", "fig2_case3.png",
+                 "fig3_ground_resonance_controlled.png", "fig4_ground_resonance_free.png",
+                 "case1.json", "case3.json", "summary.json"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    s = json.loads((tmp_path / "summary.json").read_text())
+    rows = {r["case"]: r for r in s["flap_lag_torsion"]}
+    assert rows["case1"]["converged"] and rows["case2"]["converged"]
+    assert rows["case3"]["max_lag_multiplier"] > 1
+    assert "case1" in p.stdout and "to 1e-3" in p.stdout

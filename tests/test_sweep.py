@@ -305,3 +305,22 @@ def test_cli_sweep_bad_input_one_line(tmp_path, args, needle):
     assert p.returncode == 2
     assert needle in p.stderr and len(p.stderr.strip().splitlines()) == 1
     assert "Traceback" not in p.stderr
+
+
+def test_the_docs_python_example_and_the_module_doctest_run(tmp_path, monkeypatch):
+    import doctest
+    import importlib
+    import pathlib
+    import re
+
+    # (the attribute rotortrim.sweep is the function; the module is in sys.modules)
+    sweep_module = importlib.import_module("rotortrim.sweep")
+
+    text = (pathlib.Path(__file__).parents[1] / "docs" / "sweeps.md").read_text()
+    block = re.search(r"```python\n(.*?)```", text, re.DOTALL).group(1)
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {}
+    exec(compile(block, "docs/sweeps.md", "exec"), ns)  # noqa: S102 - the docs example
+    (lo, hi), = ns["res"].bands()
+    assert 22.0 < lo < 22.1 and 32.1 < hi < 32.2 and (tmp_path / "gr-omega.png").exists()
+    assert doctest.testmod(sweep_module).failed == 0

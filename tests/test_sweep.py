@@ -162,6 +162,10 @@ def test_bad_sweeps_are_refused_up_front(tmp_path):
         rotortrim.sweep("flap", {"mu": [0.1]}, task="trimm")
     with pytest.raises(InputError, match="no trim constraints"):
         rotortrim.sweep("ground-resonance", {"Omega": [20.0]}, task="trim")
+    with pytest.raises(InputError, match="out="):
+        rotortrim.sweep("flap", {"mu": [0.1]}, resume=True)
+    with pytest.raises(InputError, match="unknown option"):
+        rotortrim.sweep("flap", {"mu": [0.1]}, max_period=3)
     with pytest.raises(InputError, match="csv"):
         rotortrim.sweep("flap", {"mu": [0.1]}, out=tmp_path / "x.parquet")
 

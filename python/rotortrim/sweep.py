@@ -781,6 +781,8 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
     if workers is not None and (isinstance(workers, bool) or int(workers) != workers
                                 or workers < 1):
         raise InputError(f"workers must be a positive integer; found {workers!r}")
+    if resume and out is None:
+        raise InputError("resume=True needs the sweep file: pass out=")
     name, variant, fixed = _model_spec(model)
     info = _info(name)
     valid = [p.name for p in info.parameters]

@@ -580,7 +580,7 @@ class _Serial:
     def wait_first(pending):
         return set(pending)
 
-    def close(self, interrupted=False):
+    def close(self):
         pass
 
 
@@ -615,7 +615,7 @@ class _LocalPool:
 
         return wait(pending, return_when=FIRST_COMPLETED).done
 
-    def close(self, interrupted=False):
+    def close(self):
         self.ex.shutdown(wait=True, cancel_futures=True)
 
 
@@ -649,7 +649,7 @@ class _Dask:
 
         return set(wait(list(pending), return_when="FIRST_COMPLETED").done)
 
-    def close(self, interrupted=False):
+    def close(self):
         try:
             self.client.close()
         finally:
@@ -842,11 +842,16 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
 
     # the backend
     t_start = time.perf_counter()
-    if backend == "dask":
-        runner = _Dask(scheduler, workers)
-    else:
-        n = max(1, min(workers or _cpu_count(), len(index) - skipped))
-        runner = _Serial() if n == 1 else _LocalPool(n)
+    try:
+        if backend == "dask":
+            runner = _Dask(scheduler, workers)
+        else:
+            n = max(1, min(workers or _cpu_count(), len(index) - skipped))
+            runner = _Serial() if n == 1 else _LocalPool(n)
+    except BaseException:
+        if log is not None:
+            log.close()
+        raise
     n_workers = getattr(runner, "workers", 1)
     chains = _chains(shape, swept.index(axis_name), warm_start and task != "stabilize",
                      n_workers)
@@ -876,7 +881,6 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
                             chain_state["warm"], compare_cold, runner.threads)
         pending[fut] = {"chain": chain_state, "idx": idx, "params": params}
 
-    interrupted = False
     try:
         for chain in chains:
             submit({"chain": chain, "pos": 0, "warm": None})
@@ -902,12 +906,9 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
                 cs["pos"] += 1
                 cs["warm"] = state if state is not None else cs["warm"]
                 submit(cs)
-    except BaseException:
-        interrupted = True
-        raise
     finally:
         try:
-            runner.close(interrupted)
+            runner.close()
         finally:
             if log is not None:
                 log.close()

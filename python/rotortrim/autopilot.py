@@ -14,11 +14,12 @@ from .model import as_model
 from .observer import Estimator, measurement_matrix
 from .results import TrimResult
 from .riccati import dlqr, observer_gain
-from .simulate import discrete_model, jacobian_full, period_map
+from .simulate import accepts_difference, discrete_model, jacobian_full, period_map
 
 Progress = Callable[[int, int, float], None]
 
 
+@accepts_difference("auto")
 def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_periods=100,
          tol=1e-6, observer="current", method="autopilot", steps_per_period=None,
          samples_per_period=1, floquet=True, raise_on_failure=False,
@@ -63,6 +64,11 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
     model = as_model(model)
     n, m, c = model.n_states, model.n_controls, model.n_constraints
     if c == 0:
+    difference : {"auto", "exact", "central", "forward"}
+        How every Jacobian of the trim is computed (the design's, Newton's, the Floquet
+        analysis'). "auto" (default): the exact derivative of the RK4 map when the model
+        provides it (the built-in models do), else central differences; see
+        :func:`rotortrim.jacobian`.
         raise InputError(f"model '{model.name}' has no trim constraints: use rotortrim.stabilize")
     max_periods = positive_int(max_periods, "max_periods")
     tol = positive_float(tol, "tol")

@@ -10,7 +10,7 @@ from . import _core
 from ._validate import vector
 from .errors import TrimNotConverged
 from .model import Model, as_model
-from .simulate import jacobian_full
+from .simulate import accepts_difference, jacobian_full
 
 #: Physical meaning of the state-name stems, for mode labels.
 GROUP_LABELS = {"beta": "flap", "zeta": "lag", "theta": "pitch", "xi": "lag"}
@@ -152,6 +152,7 @@ def floquet(model, *, controls=None, x0=None, steps_per_period=None, samples_per
     sampling = dict(steps_per_period=steps_per_period, samples_per_period=samples_per_period)
     th = np.zeros(model.n_controls) if controls is None else vector(controls, model.n_controls,
                                                                     "controls")
+@accepts_difference("auto")
     if find_orbit:
         x = periodic_orbit(model, th, x0, **sampling)
     else:
@@ -162,3 +163,6 @@ def floquet(model, *, controls=None, x0=None, steps_per_period=None, samples_per
     res = floquet_of_monodromy(phi, model.period / samples_per_period, model.state_names)
     res.x0, res.controls = x, th
     return res
+    difference : {"auto", "exact", "central", "forward"}
+        How the monodromy is computed; "auto" (default): exact when the model provides it
+        (resolves multipliers down to ~1e-15), else central differences (~1e-10).

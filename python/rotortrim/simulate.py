@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextvars
+import functools
+import inspect
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,34 +77,90 @@ class JacobianResult:
     g: np.ndarray
 
 
+DIFFERENCES = ("central", "forward", "exact", "auto")
+
+#: The difference :func:`jacobian_full` uses when called with ``difference=None``: "central",
+#: except inside a call decorated with :func:`accepts_difference` (trim, floquet), which sets it.
+_DIFFERENCE: contextvars.ContextVar[str] = contextvars.ContextVar("difference", default="central")
+
+
+def accepts_difference(default: str = "auto"):
+    """Give a function a keyword ``difference`` (default ``default``) that every Jacobian it
+    computes through :func:`jacobian_full` uses: "auto" (exact when the model provides it, else
+    central differences), "exact", "central" or "forward"."""
+
+    def wrap(fn):
+        @functools.wraps(fn)
+        def inner(*args, difference=default, **kwargs):
+            if difference not in DIFFERENCES:
+                raise InputError(f"difference must be one of "
+                                 f"{', '.join(map(repr, DIFFERENCES))}, not {difference!r}")
+            token = _DIFFERENCE.set(difference)
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                _DIFFERENCE.reset(token)
+
+        sig = inspect.signature(fn)
+        params = list(sig.parameters.values())
+        extra = inspect.Parameter("difference", inspect.Parameter.KEYWORD_ONLY, default=default)
+        at = next((i for i, p in enumerate(params) if p.kind == p.VAR_KEYWORD), len(params))
+        inner.__signature__ = sig.replace(parameters=params[:at] + [extra] + params[at:])
+        return inner
+
+    return wrap
+
+
+def has_exact_jacobian(model) -> bool:
+    """Whether ``model`` provides the exact Jacobian (the built-in models do)."""
+    return bool(as_model(model)._core.has_exact_jacobian)
+
+
+def resolve_difference(model, difference: str) -> str:
+    """``"auto"`` → ``"exact"`` when the model provides it, else ``"central"``; others checked."""
+    if difference not in DIFFERENCES:
+        raise InputError(f"difference must be one of {', '.join(map(repr, DIFFERENCES))}, "
+                         f"not {difference!r}")
+    if difference == "auto":
+        return "exact" if has_exact_jacobian(model) else "central"
+    if difference == "exact" and not has_exact_jacobian(model):
+        raise InputError(f"model '{as_model(model).name}' has no exact Jacobian (only the "
+                         f"built-in models do): use difference='central' or 'auto'")
+    return difference
+
+
 def jacobian_full(model, x0, controls, *, steps_per_period=None, samples_per_period=1,
-                  difference="central", rel_step=None, parallel=True, threads=None) -> JacobianResult:
-    """:func:`jacobian` with the map's value at the base point."""
+                  difference=None, rel_step=None, parallel=True, threads=None) -> JacobianResult:
+    """:func:`jacobian` with the map's value at the base point (``difference=None``: "central",
+    or the ``difference`` given to the enclosing :func:`rotortrim.trim` / :func:`floquet`)."""
     model = as_model(model)
     steps, samples = _sampling(model, steps_per_period, samples_per_period)
     x0 = vector(x0, model.n_states, "x0")
     th = vector(controls, model.n_controls, "controls")
-    if difference not in ("central", "forward"):
-        raise InputError(f"difference must be 'central' or 'forward', not {difference!r}")
+    difference = resolve_difference(model, _DIFFERENCE.get() if difference is None else difference)
     rel_step = None if rel_step is None else positive_float(rel_step, "rel_step")
     threads = _THREADS if threads is None else positive_int(threads, "threads")
     J, F, x1, g = _core.jacobian(model._core, x0, th, steps, samples, difference == "central",
-                                 rel_step, not parallel, threads)
+                                 rel_step, not parallel, threads, difference == "exact")
     return JacobianResult(J, F, x1, g)
 
 
 def jacobian(model, x0, controls, **kwargs) -> np.ndarray:
-    """The finite-difference Jacobian of F(x0, Θ) = [x(τ) − x0; g − d] with respect to [x0; Θ].
+    """The Jacobian of F(x0, Θ) = [x(τ) − x0; g − d] with respect to [x0; Θ].
 
-    Columns are integrated in parallel (rayon). Step rule: h_j = s·max(|v_j|, 1), s = ∛ε
-    (central, default) or √ε (forward), times ``rel_step`` if given.
+    By finite differences (default), columns integrated in parallel (rayon); step rule:
+    h_j = s·max(|v_j|, 1), s = ∛ε (central, default) or √ε (forward), times ``rel_step`` if
+    given. ``difference="exact"`` differentiates the discrete RK4 map itself (its discrete
+    variational equations, with dual numbers for the built-in models): exact to round-off, no
+    step, multipliers down to ~1e-15 resolved; chunks of columns run in parallel.
 
     Parameters
     ----------
     model, x0, controls
         The model, the initial state (n,) and the controls (m,).
     steps_per_period, samples_per_period : int, optional
-    difference : {"central", "forward"}
+    difference : {"central", "forward", "exact", "auto"}
+        "auto": exact when the model provides it (:func:`has_exact_jacobian`), else central.
     rel_step : float, optional
     parallel : bool
         False integrates the columns serially.

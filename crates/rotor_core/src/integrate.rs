@@ -316,6 +316,129 @@ pub fn period_map_batch(model: &dyn Model, x0s: &[f64], thetas: &[f64], k: usize
         .collect())
 }
 
+/// The one-interval map with its derivative along k directions (the exact Jacobian).
+#[derive(Debug, Clone)]
+pub struct TangentSample {
+    /// x(τ) and g, as [`period_map`] returns them.
+    pub sample: Sample,
+    /// ∂x(τ)/∂v · directions, n × k column-major.
+    pub xt: Vec<f64>,
+    /// ∂g/∂v · directions, c × k column-major.
+    pub gt: Vec<f64>,
+}
+
+/// [`period_map`] and its exact directional derivatives: the discrete variational equations of
+/// the RK4 scheme, i.e. the chain rule applied to every stage, so that the result is the exact
+/// derivative of the discrete map x0 ↦ x(τ) (not an approximation of the ODE's).
+///
+/// With S the n × k tangent of x and T = `tht` the m × k tangent of Θ (constant over the interval):
+///
+/// ```text
+/// Ṡ_1 = f'(x, t)·[S; T],  Ṡ_2 = f'(x + h/2 k1)·[S + h/2 Ṡ_1; T],  Ṡ_3 = …,  Ṡ_4 = f'(x + h k3)·[S + h Ṡ_3; T]
+/// S ← S + h/6 (Ṡ_1 + 2Ṡ_2 + 2Ṡ_3 + Ṡ_4),   and likewise the constraint quadrature's tangent.
+/// ```
+///
+/// The directional derivatives f'·[S; T] come from [`Model::rhs_tangent`] (dual numbers for the
+/// built-in models). `xt0` holds the k initial directions of x (n × k), `tht` those of Θ
+/// (m × k). Sampling per blade passage applies [`Model::relabel_passage`] to each column, which
+/// must then be linear (a permutation or sign change of coordinates).
+#[allow(clippy::too_many_arguments)]
+pub fn period_map_tangent(
+    model: &dyn Model,
+    x0: &[f64],
+    theta: &[f64],
+    xt0: &[f64],
+    tht: &[f64],
+    k: usize,
+    opts: &MapOptions,
+) -> Result<TangentSample> {
+    check_inputs(model, x0, theta)?;
+    let (n, m, c) = (model.n_states(), model.n_controls(), model.n_constraints());
+    if xt0.len() != n * k {
+        return Err(Error::length("state tangent directions", n * k, xt0.len()));
+    }
+    if tht.len() != m * k {
+        return Err(Error::length("control tangent directions", m * k, tht.len()));
+    }
+    if !model.has_tangent() {
+        return Err(Error::invalid(
+            "difference",
+            format!("model '{}' has no exact (tangent) right-hand side: use central or forward differences", model.name()),
+        ));
+    }
+    let (tau, steps) = opts.interval(model)?;
+    let h = tau / steps as f64;
+    let nk = n * k;
+    let ck = c * k;
+    // state and its tangent, the stage point and its tangent, the stage slope and its tangent,
+    // and the running RK4 sums (x_new = x + Σ w_i k_i accumulated stage by stage)
+    let mut x = x0.to_vec();
+    let mut s = xt0.to_vec();
+    let mut xs = vec![0.0; n];
+    let mut ss = vec![0.0; nk];
+    let mut kx = vec![0.0; n];
+    let mut ks = vec![0.0; nk];
+    let mut ax = vec![0.0; n];
+    let mut as_ = vec![0.0; nk];
+    let mut q = vec![0.0; c];
+    let mut qt = vec![0.0; ck];
+    let mut kg = vec![0.0; c];
+    let mut kgt = vec![0.0; ck];
+    let err = |t: f64, e| model_err(model, t, e);
+    for step in 0..steps {
+        if opts.cancelled() {
+            return Err(Error::Interrupted);
+        }
+        let t = step as f64 * h;
+        let ts = [t, t + 0.5 * h, t + 0.5 * h, t + h];
+        let weights = [h / 6.0, h / 3.0, h / 3.0, h / 6.0];
+        let next = [0.5 * h, 0.5 * h, h];
+        ax.copy_from_slice(&x);
+        as_.copy_from_slice(&s);
+        for st in 0..4 {
+            let (px, ps): (&[f64], &[f64]) = if st == 0 { (&x, &s) } else { (&xs, &ss) };
+            model.rhs_tangent(ts[st], px, theta, k, ps, tht, &mut kx, &mut ks).map_err(|e| err(ts[st], e))?;
+            if c > 0 {
+                model.constraints_tangent(ts[st], px, theta, k, ps, tht, &mut kg, &mut kgt).map_err(|e| err(ts[st], e))?;
+                let w = weights[st];
+                for i in 0..c {
+                    q[i] += w * kg[i];
+                }
+                for i in 0..ck {
+                    qt[i] += w * kgt[i];
+                }
+            }
+            let w = weights[st];
+            for i in 0..n {
+                ax[i] += w * kx[i];
+            }
+            for i in 0..nk {
+                as_[i] += w * ks[i];
+            }
+            if st < 3 {
+                let a = next[st];
+                for i in 0..n {
+                    xs[i] = x[i] + a * kx[i];
+                }
+                for i in 0..nk {
+                    ss[i] = s[i] + a * ks[i];
+                }
+            }
+        }
+        std::mem::swap(&mut x, &mut ax);
+        std::mem::swap(&mut s, &mut as_);
+        check_state(model, &x, t + h)?;
+    }
+    finish(model, opts, &mut x, &mut q, tau);
+    qt.iter_mut().for_each(|v| *v /= tau);
+    if opts.samples_per_period.max(1) > 1 {
+        for col in s.chunks_mut(n) {
+            model.relabel_passage(col);
+        }
+    }
+    Ok(TangentSample { sample: Sample { x, g: q }, xt: s, gt: qt })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

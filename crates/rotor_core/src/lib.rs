@@ -17,6 +17,7 @@
 
 pub mod discrete;
 pub mod error;
+pub mod dual;
 pub mod floquet;
 pub mod integrate;
 pub mod jacobian;

@@ -67,6 +67,48 @@ pub trait Model: Send + Sync {
     fn prefers_batch(&self) -> bool {
         false
     }
+    /// Whether [`Model::rhs_tangent`] and [`Model::constraints_tangent`] are implemented, so that
+    /// the exact Jacobian of the period map (the RK4 scheme's discrete variational equations) is
+    /// available. Default `false`: the Jacobian is then computed by finite differences.
+    fn has_tangent(&self) -> bool {
+        false
+    }
+    /// f(t, x, Θ) and its directional derivatives. `xt` holds k tangent directions of x (n × k,
+    /// column-major), `tht` the matching directions of Θ (m × k); writes f into `dx` (n) and
+    /// ∂f/∂x·xt + ∂f/∂Θ·tht into `dxt` (n × k). Only called when [`Model::has_tangent`].
+    #[allow(clippy::too_many_arguments)]
+    fn rhs_tangent(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _theta: &[f64],
+        _k: usize,
+        _xt: &[f64],
+        _tht: &[f64],
+        _dx: &mut [f64],
+        _dxt: &mut [f64],
+    ) -> std::result::Result<(), ModelError> {
+        Err(format!("model '{}' has no exact (tangent) right-hand side", self.name()).into())
+    }
+    /// G(t, x, Θ) and its directional derivatives, laid out like [`Model::rhs_tangent`]: writes
+    /// G into `g` (c) and ∂G/∂x·xt + ∂G/∂Θ·tht into `gt` (c × k).
+    #[allow(clippy::too_many_arguments)]
+    fn constraints_tangent(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _theta: &[f64],
+        _k: usize,
+        _xt: &[f64],
+        _tht: &[f64],
+        _g: &mut [f64],
+        _gt: &mut [f64],
+    ) -> std::result::Result<(), ModelError> {
+        if self.n_constraints() == 0 {
+            return Ok(());
+        }
+        Err(format!("model '{}' has no exact (tangent) constraint integrands", self.name()).into())
+    }
     /// Names of the states (for results and plots).
     fn state_names(&self) -> Vec<String> {
         (0..self.n_states()).map(|i| format!("x{i}")).collect()

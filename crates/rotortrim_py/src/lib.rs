@@ -94,9 +94,10 @@ fn trajectory<'py>(
     Ok((tr.t.into_pyarray(py), xs.into_pyarray(py), tr.end.x.into_pyarray(py), tr.end.g.into_pyarray(py)))
 }
 
-/// Finite-difference Jacobian of F = [x(τ) − x0; g − d]: returns (J, F, x(τ), g).
+/// Jacobian of F = [x(τ) − x0; g − d] (finite differences, or `exact` through the RK4 stages):
+/// returns (J, F, x(τ), g).
 #[pyfunction]
-#[pyo3(signature = (model, x0, theta, steps_per_period=None, samples_per_period=1, central=true, rel_step=None, serial=false, threads=None))]
+#[pyo3(signature = (model, x0, theta, steps_per_period=None, samples_per_period=1, central=true, rel_step=None, serial=false, threads=None, exact=false))]
 #[allow(clippy::too_many_arguments)]
 fn jacobian<'py>(
     py: Python<'py>,
@@ -110,12 +111,18 @@ fn jacobian<'py>(
     serial: bool,
     threads: Option<usize>,
 ) -> PyResult<(Arr2<'py>, Arr1<'py>, Arr1<'py>, Arr1<'py>)> {
+    exact: bool,
     let (x0, th) = (from_array1(&x0), from_array1(&theta));
     let m = model.inner.clone();
     let jac = run(py, move |cancel| {
         let mut o = map_options(steps_per_period, samples_per_period);
         o.cancel = cancel;
-        let fd = FdOptions { difference: if central { Difference::Central } else { Difference::Forward }, rel_step, serial, threads };
+        let difference = match (exact, central) {
+            (true, _) => Difference::Exact,
+            (false, true) => Difference::Central,
+            (false, false) => Difference::Forward,
+        };
+        let fd = FdOptions { difference, rel_step, serial, threads };
         rotor_core::jacobian::jacobian(m.as_ref(), &x0, &th, &o, &fd)
     })?;
     Ok((mat_to_py(py, jac.j.as_ref()), jac.f.into_pyarray(py), jac.base.x.into_pyarray(py), jac.base.g.into_pyarray(py)))

@@ -73,6 +73,11 @@ impl PyModel {
     fn targets<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.inner.targets().into_pyarray(py)
     }
+    /// Whether the model provides the exact Jacobian (`difference="exact"`).
+    #[getter]
+    fn has_exact_jacobian(&self) -> bool {
+        self.inner.has_tangent()
+    }
     #[getter]
     fn state_bound(&self) -> f64 {
         self.inner.state_bound()

@@ -122,6 +122,35 @@ impl Model for Flap {
     fn constraint_names(&self) -> Vec<String> {
         vec!["beta0".into(), "beta1c".into(), "beta1s".into()]
     }
+    fn has_tangent(&self) -> bool {
+        true
+    }
+    /// The model is linear in (x, Θ): the tangent is the same expression without the free terms.
+    fn rhs_tangent(&self, psi: f64, x: &[f64], th: &[f64], k: usize, xt: &[f64], tht: &[f64], dx: &mut [f64], dxt: &mut [f64]) -> std::result::Result<(), ModelError> {
+        self.rhs(psi, x, th, dx)?;
+        let (s, c) = psi.sin_cos();
+        let (g8, mu) = (self.gamma / 8.0, self.mu);
+        let damping = g8 * (1.0 + 4.0 / 3.0 * mu * s);
+        let stiffness = self.p + g8 * (4.0 / 3.0 * mu * c + mu * mu * 2.0 * s * c);
+        let gain = g8 * (1.0 + 8.0 / 3.0 * mu * s + 2.0 * mu * mu * s * s);
+        for j in 0..k {
+            let (v, u) = (&xt[2 * j..2 * j + 2], &tht[3 * j..3 * j + 3]);
+            dxt[2 * j] = v[1];
+            dxt[2 * j + 1] = gain * (u[0] + u[1] * s + u[2] * c) - damping * v[1] - stiffness * v[0];
+        }
+        Ok(())
+    }
+    fn constraints_tangent(&self, psi: f64, x: &[f64], th: &[f64], k: usize, xt: &[f64], _tht: &[f64], g: &mut [f64], gt: &mut [f64]) -> std::result::Result<(), ModelError> {
+        self.constraints(psi, x, th, g)?;
+        let (s, c) = psi.sin_cos();
+        for j in 0..k {
+            let b = xt[2 * j];
+            gt[3 * j] = b;
+            gt[3 * j + 1] = 2.0 * b * c;
+            gt[3 * j + 2] = 2.0 * b * s;
+        }
+        Ok(())
+    }
     fn parameters(&self) -> Vec<(String, f64)> {
         self.params.clone()
     }

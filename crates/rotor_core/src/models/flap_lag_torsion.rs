@@ -23,8 +23,18 @@
 use super::inflow::momentum_inflow;
 use super::ModelInfo;
 use crate::error::{Error, ModelError, Result};
+use crate::dual::{Dual, Scalar};
 use crate::model::{Model, ParamSpec, Params};
 use std::f64::consts::PI;
+
+/// Dual numbers along the 9 inputs (6 states, 3 controls).
+type D9 = Dual<9>;
+
+/// x and Θ as dual numbers seeded with the identity: direction i is x_i, direction 6 + j is Θ_j.
+#[inline(always)]
+fn seeds(x: &[f64], th: &[f64]) -> ([D9; 6], [D9; 3]) {
+    (std::array::from_fn(|i| D9::variable(x[i], i)), std::array::from_fn(|j| D9::variable(th[j], 6 + j)))
+}
 
 const SPECS: &[ParamSpec] = &[
     ParamSpec::new("b", 0.10, 0.0, 0.5, "blade semi-chord b/R"),
@@ -79,6 +89,203 @@ struct Coeffs {
     j_zeta: f64,
     j_theta: f64,
     lam: f64,
+}
+
+// The generated expressions are written once and instantiated for f64 (the map) and for dual
+// numbers (its exact Jacobian) by these macros: a generic function would need the bound
+// `f64: Mul<T>`, which hides f64's own `f64 * f64` from type inference.
+
+/// `fn $name(&self, s, c, x, th, dx)`: the accelerations β'', ζ'', θ'' into `dx[1]`, `dx[3]`,
+/// `dx[5]` over the scalar `$t`, with (s, c) = (sin ψ, cos ψ).
+macro_rules! accelerations {
+    ($name:ident, $t:ty) => {
+        #[inline(always)]
+        #[allow(clippy::too_many_lines)]
+        fn $name(&self, s: f64, c: f64, x: &[$t], th: &[$t], dx: &mut [$t]) {
+                let (beta, beta_dot, zeta, zeta_dot, theta, theta_dot) = (x[0], x[1], x[2], x[3], x[4], x[5]);
+                let (theta0, theta_s, theta_c) = (th[0], th[1], th[2]);
+                // ---- BEGIN GENERATED rhs: tools/derive_flap_lag_torsion.py --write-rust; do not edit ----
+                let Coeffs { b, cd_over_a, dpl, p, gamma, mu, omega_zeta, omega_theta, j_zeta, j_theta, lam, .. } = self.k;
+                let t0 = j_zeta * beta;
+                let t1 = j_zeta * theta_dot;
+                let t2 = p * beta;
+                let t3 = theta_dot * zeta_dot;
+                let t4 = (1.0 / 8.0) * gamma;
+                let t5 = t4 * beta_dot;
+                let t6 = (1.0 / 6.0) * gamma;
+                let t7 = t6 * lam;
+                let t8 = j_theta * theta_dot;
+                let t9 = t8 * zeta_dot;
+                let t10 = j_theta * beta;
+                let t11 = 2.0 * zeta_dot;
+                let t12 = (1.0 / 4.0) * gamma;
+                let t13 = theta * zeta_dot;
+                let t14 = omega_zeta.powi(2);
+                let t15 = t14 * zeta;
+                let t16 = b * beta;
+                let t17 = (1.0 / 3.0) * gamma;
+                let t18 = t17 * zeta_dot;
+                let t19 = t6 * b;
+                let t20 = t19 * t3;
+                let t21 = c * mu;
+                let t22 = t6 * beta;
+                let t23 = s * mu;
+                let t24 = t23 * t6 * beta_dot;
+                let t25 = t11 * dpl * omega_zeta;
+                let t26 = t12 * t23 * lam;
+                let t27 = t23 * zeta;
+                let t28 = t21 * zeta;
+                let t29 = t17 * t28;
+                let t30 = t17 * t23;
+                let t31 = t12 * t28;
+                let t32 = t12 * zeta_dot;
+                let t33 = t16 * t32;
+                let t34 = t31 * b * theta_dot;
+                let t35 = j_zeta.powi(-1);
+                let t36 = mu.powi(2);
+                let t37 = t12 * t36;
+                let t38 = c * s;
+                let t39 = s.powi(2);
+                let t40 = (1.0 / 2.0) * gamma;
+                let t41 = t36 * t40;
+                let t42 = t38 * t41 * zeta;
+                let t43 = c.powi(2);
+                let t44 = t37 * t39 * zeta;
+                let t45 = beta * beta_dot;
+                let t46 = theta.powi(2);
+                let t47 = t35 * t45;
+                let t48 = t10 * theta;
+                let t49 = t35 * theta;
+                let t50 = beta * theta;
+                let t51 = t50 * t6;
+                let t52 = t15 * t35;
+                let t53 = t35 * t50;
+                let t54 = t35 * cd_over_a;
+                let t55 = t25 * t35;
+                let t56 = beta_dot * zeta_dot;
+                let t57 = t10 * t35;
+                let t58 = t12 * t35;
+                let t59 = t49 * theta_dot;
+                let t60 = t49 * lam;
+                let t61 = t18 * t23;
+                let t62 = t50 * b;
+                let t63 = omega_theta.powi(2);
+                let t64 = t63 * theta;
+                let t65 = t35 * lam;
+                let t66 = t40 * t65 * beta;
+                let t67 = beta.powi(2);
+                let t68 = t12 * t23;
+                let t69 = t36 * t58;
+                let t70 = j_theta.powi(-1);
+                let t71 = t70 * theta;
+                let t72 = t70 * beta_dot;
+                let t73 = t56 * t70;
+                let t74 = t71 * j_zeta;
+                let t75 = t70 * b.powi(2);
+                let t76 = t4 * t75;
+                let t77 = t75 * beta;
+                let t78 = t32 * t77;
+                let t79 = t75 * theta_dot;
+                dx[1] = j_theta * beta + j_theta * theta_dot + 2.0 * j_zeta * beta * zeta_dot + j_zeta * theta_dot * zeta_dot
+                    + (1.0 / 4.0) * s * b * beta * gamma * mu + (1.0 / 6.0) * b * beta * gamma
+                    + (1.0 / 4.0) * s * b * gamma * mu * theta_dot + (1.0 / 6.0) * b * gamma * theta_dot
+                    + (1.0 / 6.0) * c * beta * gamma * mu * zeta_dot + (1.0 / 4.0) * t36 * t43 * beta * gamma * zeta
+                    - t37 * t38 * beta - t44 * beta + beta + (1.0 / 6.0) * c * beta_dot * gamma * mu * zeta
+                    + (1.0 / 8.0) * beta_dot * gamma * zeta_dot + (1.0 / 4.0) * c * gamma * lam * mu * zeta
+                    + 2.0 * t35 * dpl * omega_zeta * theta * zeta_dot + (1.0 / 6.0) * gamma * lam * zeta_dot
+                    + (1.0 / 3.0) * s * gamma * mu * theta + (1.0 / 4.0) * t36 * t39 * gamma * theta
+                    + (1.0 / 8.0) * gamma * theta - t0 - t1 - t10 * t11 - t12 * t13 - t13 * t30 + t14 * t35 * theta * zeta
+                    - t15 * theta - t16 * t18 - t16 * t31 - t2 - t20 - t21 * t22 - t22 * t27 - t23 * t33 - t24 - t25 * theta
+                    - t26 - t29 * theta - t3 - t34 - t42 * theta - t5 - t7 - t9 + theta_dot;
+                dx[3] = t35 * j_theta * beta * beta_dot + c * t35 * t63 * j_theta * beta * theta_c
+                    + s * t35 * t63 * j_theta * beta * theta_s + t35 * t63 * j_theta * beta * theta0
+                    + 2.0 * t35 * j_theta * beta * theta * zeta_dot + j_theta * beta * theta
+                    + t35 * j_theta * beta_dot * theta_dot + t35 * j_theta * theta * theta_dot * zeta_dot
+                    + j_theta * theta * theta_dot + 2.0 * j_zeta * beta * theta * zeta_dot
+                    + j_zeta * theta * theta_dot * zeta_dot + t35 * p * beta * theta
+                    + (1.0 / 6.0) * t35 * b * beta * beta_dot * gamma
+                    + (1.0 / 4.0) * c * t35 * b * beta * gamma * mu * theta * zeta
+                    + (1.0 / 4.0) * c * t35 * b * beta * gamma * mu * theta_dot + (1.0 / 4.0) * t35 * b * beta * gamma * lam
+                    + (1.0 / 4.0) * s * t35 * b * beta * gamma * mu * theta * zeta_dot
+                    + (1.0 / 4.0) * s * t35 * b * beta * gamma * mu * theta_dot * zeta
+                    + (1.0 / 4.0) * s * b * beta * gamma * mu * theta
+                    + (1.0 / 3.0) * t35 * b * beta * gamma * theta * zeta_dot + (1.0 / 6.0) * b * beta * gamma * theta
+                    + (1.0 / 6.0) * t35 * b * beta_dot * gamma * theta_dot + (1.0 / 4.0) * c * t35 * t67 * b * gamma * mu
+                    + (1.0 / 4.0) * c * t35 * b * gamma * mu * theta * theta_dot * zeta
+                    + (1.0 / 4.0) * t35 * b * gamma * lam * theta_dot + (1.0 / 4.0) * s * t35 * t67 * b * gamma * mu * zeta
+                    + (1.0 / 4.0) * s * b * gamma * mu * theta * theta_dot
+                    + (1.0 / 6.0) * t35 * b * gamma * theta * theta_dot * zeta_dot
+                    + (1.0 / 6.0) * b * gamma * theta * theta_dot - t18 * t50 * b - t21 * t32 * t35 * t67 * b
+                    - t23 * t50 * t58 * b - t59 * t68 * b + t35 * beta * beta_dot * zeta_dot + beta * beta_dot * zeta_dot
+                    + (1.0 / 3.0) * c * t35 * beta * gamma * mu * theta
+                    + (1.0 / 6.0) * c * beta * gamma * mu * theta * zeta_dot
+                    + (1.0 / 2.0) * c * s * t35 * t36 * beta * gamma * theta
+                    + (1.0 / 3.0) * s * t35 * beta * gamma * mu * theta * zeta
+                    + (1.0 / 2.0) * t35 * t36 * t39 * beta * gamma * theta * zeta
+                    + (1.0 / 4.0) * t36 * t43 * beta * gamma * theta * zeta + beta * theta - t35 * t4 * beta_dot.powi(2)
+                    + (1.0 / 6.0) * c * beta_dot * gamma * mu * theta * zeta
+                    + (1.0 / 3.0) * s * t35 * beta_dot * gamma * mu * theta + (1.0 / 4.0) * t35 * beta_dot * gamma * theta
+                    + (1.0 / 8.0) * beta_dot * gamma * theta * zeta_dot - t17 * t35 * beta_dot * lam - t29 * t49 * beta_dot
+                    - t35 * beta_dot * theta_dot + beta_dot * theta_dot + (1.0 / 4.0) * c * gamma * lam * mu * theta * zeta
+                    + (1.0 / 3.0) * c * t35 * t46 * gamma * mu * zeta + (1.0 / 2.0) * c * s * t35 * t36 * t46 * gamma * zeta
+                    + (1.0 / 3.0) * s * t35 * cd_over_a * gamma * mu + (1.0 / 4.0) * t35 * t36 * t39 * cd_over_a * gamma
+                    + (1.0 / 8.0) * t35 * cd_over_a * gamma + 2.0 * t35 * t46 * dpl * omega_zeta * zeta_dot
+                    + (1.0 / 2.0) * s * t35 * gamma * lam * mu * theta + (1.0 / 3.0) * t35 * gamma * lam * theta
+                    + (1.0 / 6.0) * gamma * lam * theta * zeta_dot + (1.0 / 3.0) * s * t35 * t46 * gamma * mu * zeta_dot
+                    + (1.0 / 3.0) * s * t46 * gamma * mu + (1.0 / 4.0) * t35 * t46 * gamma * zeta_dot
+                    + (1.0 / 4.0) * t36 * t39 * t46 * gamma + (1.0 / 8.0) * t46 * gamma - t58 * lam.powi(2) - t0 * theta
+                    - t1 * theta - t11 * t48 - t11 * t53 - t12 * t49 * t56 + t14 * t35 * t46 * zeta - t15 * t46
+                    - t17 * t21 * t47 - t18 * t21 * t53 - t18 * t60 - t19 * t35 * t45 * zeta_dot - t19 * t53 - t19 * t59
+                    - t2 * theta - t20 * theta - t21 * t51 - t21 * t66 - t23 * t32 * t62 - t24 * theta - t25 * t46
+                    - t26 * theta - t27 * t51 - t27 * t66 - t28 * t40 * t60 - t29 * t46 - t29 * t54 - t3 * t49
+                    - t30 * t35 * t46 - t30 * t47 * zeta - t31 * t62 - t32 * t46 - t32 * t54 - t33 * t65 - t34 * theta
+                    - t35 * t4 * t46 - t35 * t42 * t67 - t35 * t48 - t35 * t8 * theta + t35 * theta * theta_dot
+                    - t37 * t38 * t50 - t39 * t46 * t69 - t41 * t43 * t53 * zeta - t42 * t46 - t42 * t54 - t43 * t67 * t69
+                    - t44 * t50 - t45 - t46 * t61 - t47 - t5 * theta - t52 * t67 - t52 - t54 * t61 - t55 * t67 - t55
+                    - t56 * t57 - t57 * t64 - t7 * theta - t9 * theta;
+                dx[5] = t72 * j_zeta - t73 * j_zeta - t52 * beta - t55 * beta - t76 * beta - beta_dot + c * t63 * theta_c
+                    + s * t63 * theta_s - t11 * t71 + t11 * t74 + t23 * t78 + t3 * t76 + t31 * t77 + t31 * t79 + t56
+                    + t63 * theta0 - t64 - t68 * t77 - t68 * t79 + t71 - t72 + t73 - t74 - t76 * theta_dot + t78;
+                // ---- END GENERATED rhs ----
+        }
+    };
+}
+
+/// `fn $name(&self, s, c, x) -> $t`: the blade-element C_T/(σa) integrand over the scalar `$t`.
+macro_rules! thrust {
+    ($name:ident, $t:ty) => {
+        #[inline(always)]
+        #[allow(clippy::too_many_lines)]
+        fn $name(&self, s: f64, c: f64, x: &[$t]) -> $t {
+                let (beta, beta_dot, zeta, zeta_dot, theta, theta_dot) = (x[0], x[1], x[2], x[3], x[4], x[5]);
+                // ---- BEGIN GENERATED thrust: tools/derive_flap_lag_torsion.py --write-rust; do not edit ----
+                let Coeffs { b, mu, lam, .. } = self.k;
+                let u0 = theta * zeta_dot;
+                let u1 = (1.0 / 2.0) * b;
+                let u2 = u1 * beta * zeta_dot;
+                let u3 = c * mu;
+                let u4 = (1.0 / 4.0) * beta;
+                let u5 = s * mu;
+                let u6 = u3 * zeta;
+                let u7 = u1 * u6;
+                let u8 = mu.powi(2);
+                let u9 = (1.0 / 2.0) * beta;
+                let u10 = c * s;
+                let u11 = s.powi(2);
+                let ct_over_sigma_a = (1.0 / 2.0) * s * b * beta * mu + (1.0 / 4.0) * b * beta
+                    + (1.0 / 2.0) * s * b * mu * theta_dot - (1.0 / 4.0) * b * theta_dot * zeta_dot
+                    + (1.0 / 4.0) * b * theta_dot + (1.0 / 2.0) * u8 * beta * zeta * c.powi(2)
+                    + (1.0 / 4.0) * c * beta * mu * zeta_dot - u7 * beta + (1.0 / 4.0) * c * beta_dot * mu * zeta
+                    - (1.0 / 4.0) * u5 * beta_dot + (1.0 / 6.0) * beta_dot * zeta_dot - (1.0 / 6.0) * beta_dot
+                    + (1.0 / 2.0) * c * lam * mu * zeta - (1.0 / 2.0) * u5 * lam + (1.0 / 4.0) * lam * zeta_dot
+                    - (1.0 / 4.0) * lam + (1.0 / 2.0) * s * mu * theta - u10 * u8 * theta * zeta
+                    + (1.0 / 2.0) * u11 * u8 * theta - (1.0 / 2.0) * u6 * theta + (1.0 / 6.0) * theta - u7 * theta_dot
+                    - (1.0 / 2.0) * u0 * u5 - (1.0 / 3.0) * u0 - u10 * u8 * u9 - u11 * u8 * u9 * zeta - u2 * u5 - u2 - u3 * u4
+                    - u4 * u5 * zeta;
+                // ---- END GENERATED thrust ----
+                ct_over_sigma_a
+        }
+    };
 }
 
 /// The flap-lag-torsion model; see the module documentation.
@@ -146,38 +353,17 @@ impl FlapLagTorsion {
         self.set
     }
 
+    accelerations!(accelerations, f64);
+    accelerations!(accelerations_dual, D9);
+
     /// Blade-element C_T/(σa) of one blade at (ψ, x, Θ): (1/2)∫₀¹ f_z cosβ dr to O(ε²).
-    #[allow(clippy::too_many_lines)]
     pub fn ct_over_sigma_a(&self, psi: f64, x: &[f64], _th: &[f64]) -> f64 {
         let (s, c) = psi.sin_cos();
-        let (beta, beta_dot, zeta, zeta_dot, theta, theta_dot) = (x[0], x[1], x[2], x[3], x[4], x[5]);
-        // ---- BEGIN GENERATED thrust: tools/derive_flap_lag_torsion.py --write-rust; do not edit ----
-        let Coeffs { b, mu, lam, .. } = self.k;
-        let u0 = theta * zeta_dot;
-        let u1 = (1.0 / 2.0) * b;
-        let u2 = u1 * beta * zeta_dot;
-        let u3 = c * mu;
-        let u4 = (1.0 / 4.0) * beta;
-        let u5 = s * mu;
-        let u6 = u3 * zeta;
-        let u7 = u1 * u6;
-        let u8 = mu.powi(2);
-        let u9 = (1.0 / 2.0) * beta;
-        let u10 = c * s;
-        let u11 = s.powi(2);
-        let ct_over_sigma_a = (1.0 / 2.0) * s * b * beta * mu + (1.0 / 4.0) * b * beta
-            + (1.0 / 2.0) * s * b * mu * theta_dot - (1.0 / 4.0) * b * theta_dot * zeta_dot
-            + (1.0 / 4.0) * b * theta_dot + (1.0 / 2.0) * u8 * beta * zeta * c.powi(2)
-            + (1.0 / 4.0) * c * beta * mu * zeta_dot - u7 * beta + (1.0 / 4.0) * c * beta_dot * mu * zeta
-            - (1.0 / 4.0) * u5 * beta_dot + (1.0 / 6.0) * beta_dot * zeta_dot - (1.0 / 6.0) * beta_dot
-            + (1.0 / 2.0) * c * lam * mu * zeta - (1.0 / 2.0) * u5 * lam + (1.0 / 4.0) * lam * zeta_dot
-            - (1.0 / 4.0) * lam + (1.0 / 2.0) * s * mu * theta - u10 * u8 * theta * zeta
-            + (1.0 / 2.0) * u11 * u8 * theta - (1.0 / 2.0) * u6 * theta + (1.0 / 6.0) * theta - u7 * theta_dot
-            - (1.0 / 2.0) * u0 * u5 - (1.0 / 3.0) * u0 - u10 * u8 * u9 - u11 * u8 * u9 * zeta - u2 * u5 - u2 - u3 * u4
-            - u4 * u5 * zeta;
-        // ---- END GENERATED thrust ----
-        ct_over_sigma_a
+        self.thrust(s, c, x)
     }
+
+    thrust!(thrust, f64);
+    thrust!(thrust_dual, D9);
 }
 
 impl Model for FlapLagTorsion {
@@ -202,157 +388,61 @@ impl Model for FlapLagTorsion {
         512
     }
     #[inline]
-    #[allow(clippy::too_many_lines)]
     fn rhs(&self, psi: f64, x: &[f64], th: &[f64], dx: &mut [f64]) -> std::result::Result<(), ModelError> {
         let (s, c) = psi.sin_cos();
-        let (beta, beta_dot, zeta, zeta_dot, theta, theta_dot) = (x[0], x[1], x[2], x[3], x[4], x[5]);
-        let (theta0, theta_s, theta_c) = (th[0], th[1], th[2]);
-        dx[0] = beta_dot;
-        dx[2] = zeta_dot;
-        dx[4] = theta_dot;
-        // ---- BEGIN GENERATED rhs: tools/derive_flap_lag_torsion.py --write-rust; do not edit ----
-        let Coeffs { b, cd_over_a, dpl, p, gamma, mu, omega_zeta, omega_theta, j_zeta, j_theta, lam, .. } = self.k;
-        let t0 = j_zeta * beta;
-        let t1 = j_zeta * theta_dot;
-        let t2 = p * beta;
-        let t3 = theta_dot * zeta_dot;
-        let t4 = (1.0 / 8.0) * gamma;
-        let t5 = t4 * beta_dot;
-        let t6 = (1.0 / 6.0) * gamma;
-        let t7 = t6 * lam;
-        let t8 = j_theta * theta_dot;
-        let t9 = t8 * zeta_dot;
-        let t10 = j_theta * beta;
-        let t11 = 2.0 * zeta_dot;
-        let t12 = (1.0 / 4.0) * gamma;
-        let t13 = theta * zeta_dot;
-        let t14 = omega_zeta.powi(2);
-        let t15 = t14 * zeta;
-        let t16 = b * beta;
-        let t17 = (1.0 / 3.0) * gamma;
-        let t18 = t17 * zeta_dot;
-        let t19 = t6 * b;
-        let t20 = t19 * t3;
-        let t21 = c * mu;
-        let t22 = t6 * beta;
-        let t23 = s * mu;
-        let t24 = t23 * t6 * beta_dot;
-        let t25 = t11 * dpl * omega_zeta;
-        let t26 = t12 * t23 * lam;
-        let t27 = t23 * zeta;
-        let t28 = t21 * zeta;
-        let t29 = t17 * t28;
-        let t30 = t17 * t23;
-        let t31 = t12 * t28;
-        let t32 = t12 * zeta_dot;
-        let t33 = t16 * t32;
-        let t34 = t31 * b * theta_dot;
-        let t35 = j_zeta.powi(-1);
-        let t36 = mu.powi(2);
-        let t37 = t12 * t36;
-        let t38 = c * s;
-        let t39 = s.powi(2);
-        let t40 = (1.0 / 2.0) * gamma;
-        let t41 = t36 * t40;
-        let t42 = t38 * t41 * zeta;
-        let t43 = c.powi(2);
-        let t44 = t37 * t39 * zeta;
-        let t45 = beta * beta_dot;
-        let t46 = theta.powi(2);
-        let t47 = t35 * t45;
-        let t48 = t10 * theta;
-        let t49 = t35 * theta;
-        let t50 = beta * theta;
-        let t51 = t50 * t6;
-        let t52 = t15 * t35;
-        let t53 = t35 * t50;
-        let t54 = t35 * cd_over_a;
-        let t55 = t25 * t35;
-        let t56 = beta_dot * zeta_dot;
-        let t57 = t10 * t35;
-        let t58 = t12 * t35;
-        let t59 = t49 * theta_dot;
-        let t60 = t49 * lam;
-        let t61 = t18 * t23;
-        let t62 = t50 * b;
-        let t63 = omega_theta.powi(2);
-        let t64 = t63 * theta;
-        let t65 = t35 * lam;
-        let t66 = t40 * t65 * beta;
-        let t67 = beta.powi(2);
-        let t68 = t12 * t23;
-        let t69 = t36 * t58;
-        let t70 = j_theta.powi(-1);
-        let t71 = t70 * theta;
-        let t72 = t70 * beta_dot;
-        let t73 = t56 * t70;
-        let t74 = t71 * j_zeta;
-        let t75 = t70 * b.powi(2);
-        let t76 = t4 * t75;
-        let t77 = t75 * beta;
-        let t78 = t32 * t77;
-        let t79 = t75 * theta_dot;
-        dx[1] = j_theta * beta + j_theta * theta_dot + 2.0 * j_zeta * beta * zeta_dot + j_zeta * theta_dot * zeta_dot
-            + (1.0 / 4.0) * s * b * beta * gamma * mu + (1.0 / 6.0) * b * beta * gamma
-            + (1.0 / 4.0) * s * b * gamma * mu * theta_dot + (1.0 / 6.0) * b * gamma * theta_dot
-            + (1.0 / 6.0) * c * beta * gamma * mu * zeta_dot + (1.0 / 4.0) * t36 * t43 * beta * gamma * zeta
-            - t37 * t38 * beta - t44 * beta + beta + (1.0 / 6.0) * c * beta_dot * gamma * mu * zeta
-            + (1.0 / 8.0) * beta_dot * gamma * zeta_dot + (1.0 / 4.0) * c * gamma * lam * mu * zeta
-            + 2.0 * t35 * dpl * omega_zeta * theta * zeta_dot + (1.0 / 6.0) * gamma * lam * zeta_dot
-            + (1.0 / 3.0) * s * gamma * mu * theta + (1.0 / 4.0) * t36 * t39 * gamma * theta
-            + (1.0 / 8.0) * gamma * theta - t0 - t1 - t10 * t11 - t12 * t13 - t13 * t30 + t14 * t35 * theta * zeta
-            - t15 * theta - t16 * t18 - t16 * t31 - t2 - t20 - t21 * t22 - t22 * t27 - t23 * t33 - t24 - t25 * theta
-            - t26 - t29 * theta - t3 - t34 - t42 * theta - t5 - t7 - t9 + theta_dot;
-        dx[3] = t35 * j_theta * beta * beta_dot + c * t35 * t63 * j_theta * beta * theta_c
-            + s * t35 * t63 * j_theta * beta * theta_s + t35 * t63 * j_theta * beta * theta0
-            + 2.0 * t35 * j_theta * beta * theta * zeta_dot + j_theta * beta * theta
-            + t35 * j_theta * beta_dot * theta_dot + t35 * j_theta * theta * theta_dot * zeta_dot
-            + j_theta * theta * theta_dot + 2.0 * j_zeta * beta * theta * zeta_dot
-            + j_zeta * theta * theta_dot * zeta_dot + t35 * p * beta * theta
-            + (1.0 / 6.0) * t35 * b * beta * beta_dot * gamma
-            + (1.0 / 4.0) * c * t35 * b * beta * gamma * mu * theta * zeta
-            + (1.0 / 4.0) * c * t35 * b * beta * gamma * mu * theta_dot + (1.0 / 4.0) * t35 * b * beta * gamma * lam
-            + (1.0 / 4.0) * s * t35 * b * beta * gamma * mu * theta * zeta_dot
-            + (1.0 / 4.0) * s * t35 * b * beta * gamma * mu * theta_dot * zeta
-            + (1.0 / 4.0) * s * b * beta * gamma * mu * theta
-            + (1.0 / 3.0) * t35 * b * beta * gamma * theta * zeta_dot + (1.0 / 6.0) * b * beta * gamma * theta
-            + (1.0 / 6.0) * t35 * b * beta_dot * gamma * theta_dot + (1.0 / 4.0) * c * t35 * t67 * b * gamma * mu
-            + (1.0 / 4.0) * c * t35 * b * gamma * mu * theta * theta_dot * zeta
-            + (1.0 / 4.0) * t35 * b * gamma * lam * theta_dot + (1.0 / 4.0) * s * t35 * t67 * b * gamma * mu * zeta
-            + (1.0 / 4.0) * s * b * gamma * mu * theta * theta_dot
-            + (1.0 / 6.0) * t35 * b * gamma * theta * theta_dot * zeta_dot
-            + (1.0 / 6.0) * b * gamma * theta * theta_dot - t18 * t50 * b - t21 * t32 * t35 * t67 * b
-            - t23 * t50 * t58 * b - t59 * t68 * b + t35 * beta * beta_dot * zeta_dot + beta * beta_dot * zeta_dot
-            + (1.0 / 3.0) * c * t35 * beta * gamma * mu * theta
-            + (1.0 / 6.0) * c * beta * gamma * mu * theta * zeta_dot
-            + (1.0 / 2.0) * c * s * t35 * t36 * beta * gamma * theta
-            + (1.0 / 3.0) * s * t35 * beta * gamma * mu * theta * zeta
-            + (1.0 / 2.0) * t35 * t36 * t39 * beta * gamma * theta * zeta
-            + (1.0 / 4.0) * t36 * t43 * beta * gamma * theta * zeta + beta * theta - t35 * t4 * beta_dot.powi(2)
-            + (1.0 / 6.0) * c * beta_dot * gamma * mu * theta * zeta
-            + (1.0 / 3.0) * s * t35 * beta_dot * gamma * mu * theta + (1.0 / 4.0) * t35 * beta_dot * gamma * theta
-            + (1.0 / 8.0) * beta_dot * gamma * theta * zeta_dot - t17 * t35 * beta_dot * lam - t29 * t49 * beta_dot
-            - t35 * beta_dot * theta_dot + beta_dot * theta_dot + (1.0 / 4.0) * c * gamma * lam * mu * theta * zeta
-            + (1.0 / 3.0) * c * t35 * t46 * gamma * mu * zeta + (1.0 / 2.0) * c * s * t35 * t36 * t46 * gamma * zeta
-            + (1.0 / 3.0) * s * t35 * cd_over_a * gamma * mu + (1.0 / 4.0) * t35 * t36 * t39 * cd_over_a * gamma
-            + (1.0 / 8.0) * t35 * cd_over_a * gamma + 2.0 * t35 * t46 * dpl * omega_zeta * zeta_dot
-            + (1.0 / 2.0) * s * t35 * gamma * lam * mu * theta + (1.0 / 3.0) * t35 * gamma * lam * theta
-            + (1.0 / 6.0) * gamma * lam * theta * zeta_dot + (1.0 / 3.0) * s * t35 * t46 * gamma * mu * zeta_dot
-            + (1.0 / 3.0) * s * t46 * gamma * mu + (1.0 / 4.0) * t35 * t46 * gamma * zeta_dot
-            + (1.0 / 4.0) * t36 * t39 * t46 * gamma + (1.0 / 8.0) * t46 * gamma - t58 * lam.powi(2) - t0 * theta
-            - t1 * theta - t11 * t48 - t11 * t53 - t12 * t49 * t56 + t14 * t35 * t46 * zeta - t15 * t46
-            - t17 * t21 * t47 - t18 * t21 * t53 - t18 * t60 - t19 * t35 * t45 * zeta_dot - t19 * t53 - t19 * t59
-            - t2 * theta - t20 * theta - t21 * t51 - t21 * t66 - t23 * t32 * t62 - t24 * theta - t25 * t46
-            - t26 * theta - t27 * t51 - t27 * t66 - t28 * t40 * t60 - t29 * t46 - t29 * t54 - t3 * t49
-            - t30 * t35 * t46 - t30 * t47 * zeta - t31 * t62 - t32 * t46 - t32 * t54 - t33 * t65 - t34 * theta
-            - t35 * t4 * t46 - t35 * t42 * t67 - t35 * t48 - t35 * t8 * theta + t35 * theta * theta_dot
-            - t37 * t38 * t50 - t39 * t46 * t69 - t41 * t43 * t53 * zeta - t42 * t46 - t42 * t54 - t43 * t67 * t69
-            - t44 * t50 - t45 - t46 * t61 - t47 - t5 * theta - t52 * t67 - t52 - t54 * t61 - t55 * t67 - t55
-            - t56 * t57 - t57 * t64 - t7 * theta - t9 * theta;
-        dx[5] = t72 * j_zeta - t73 * j_zeta - t52 * beta - t55 * beta - t76 * beta - beta_dot + c * t63 * theta_c
-            + s * t63 * theta_s - t11 * t71 + t11 * t74 + t23 * t78 + t3 * t76 + t31 * t77 + t31 * t79 + t56
-            + t63 * theta0 - t64 - t68 * t77 - t68 * t79 + t71 - t72 + t73 - t74 - t76 * theta_dot + t78;
-        // ---- END GENERATED rhs ----
+        dx[0] = x[1];
+        dx[2] = x[3];
+        dx[4] = x[5];
+        self.accelerations(s, c, x, th, dx);
+        Ok(())
+    }
+    fn has_tangent(&self) -> bool {
+        true
+    }
+    /// The local Jacobian ∂f/∂[x; Θ] (6 × 9) from one evaluation of the generated expressions at
+    /// dual numbers seeded with the identity, applied to the k directions.
+    fn rhs_tangent(&self, psi: f64, x: &[f64], th: &[f64], k: usize, xt: &[f64], tht: &[f64], dx: &mut [f64], dxt: &mut [f64]) -> std::result::Result<(), ModelError> {
+        let (s, c) = psi.sin_cos();
+        let (xd, thd) = seeds(x, th);
+        let mut out = [D9::constant(0.0); 6];
+        self.accelerations_dual(s, c, &xd, &thd, &mut out);
+        for (i, v) in dx.iter_mut().enumerate() {
+            *v = if i % 2 == 0 { x[i + 1] } else { out[i].re };
+        }
+        for j in 0..k {
+            let (v, u) = (&xt[6 * j..6 * j + 6], &tht[3 * j..3 * j + 3]);
+            let col = &mut dxt[6 * j..6 * j + 6];
+            for r in 0..3 {
+                col[2 * r] = v[2 * r + 1];
+                let e = &out[2 * r + 1].eps;
+                let mut acc = 0.0;
+                for i in 0..6 {
+                    acc += e[i] * v[i];
+                }
+                for i in 0..3 {
+                    acc += e[6 + i] * u[i];
+                }
+                col[2 * r + 1] = acc;
+            }
+        }
+        Ok(())
+    }
+    fn constraints_tangent(&self, psi: f64, x: &[f64], th: &[f64], k: usize, xt: &[f64], tht: &[f64], g: &mut [f64], gt: &mut [f64]) -> std::result::Result<(), ModelError> {
+        self.constraints(psi, x, th, g)?;
+        let (s, c) = psi.sin_cos();
+        let thrust = match self.set {
+            ConstraintSet::Coning => None,
+            ConstraintSet::Thrust => Some(self.thrust_dual(s, c, &seeds(x, th).0).eps),
+        };
+        for j in 0..k {
+            let (v, u) = (&xt[6 * j..6 * j + 6], &tht[3 * j..3 * j + 3]);
+            gt[3 * j] = match &thrust {
+                None => v[0],
+                Some(e) => (0..6).map(|i| e[i] * v[i]).sum::<f64>() + (0..3).map(|i| e[6 + i] * u[i]).sum::<f64>(),
+            };
+            gt[3 * j + 1] = 2.0 * v[0] * c;
+            gt[3 * j + 2] = 2.0 * v[0] * s;
+        }
         Ok(())
     }
     #[inline]

@@ -4,6 +4,7 @@ pub mod flap;
 pub mod flap_lag_torsion;
 pub mod ground_resonance;
 pub mod inflow;
+pub mod ring;
 
 use crate::error::{Error, Result};
 use crate::model::{Model, ParamSpec};
@@ -27,7 +28,7 @@ pub struct ModelInfo {
 
 /// All built-in models.
 pub fn catalogue() -> Vec<&'static ModelInfo> {
-    vec![&flap::INFO, &flap_lag_torsion::INFO, &ground_resonance::INFO]
+    vec![&flap::INFO, &flap_lag_torsion::INFO, &ground_resonance::INFO, &ring::INFO]
 }
 
 /// Build the built-in model `name` with parameters `params` (unknown names are rejected).

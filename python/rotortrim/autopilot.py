@@ -56,6 +56,11 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
     raise_on_failure : bool
         Raise :class:`TrimNotConverged` instead of returning ``converged=False``.
     progress : callable(period, max_periods, error_level), optional
+    difference : {"auto", "exact", "central", "forward"}
+        How every Jacobian of the trim is computed (the design's, Newton's, the Floquet
+        analysis'). "auto" (default): the exact derivative of the RK4 map when the model
+        provides it (the built-in models do), else central differences; see
+        :func:`rotortrim.jacobian`.
 
     Returns
     -------
@@ -64,11 +69,6 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
     model = as_model(model)
     n, m, c = model.n_states, model.n_controls, model.n_constraints
     if c == 0:
-    difference : {"auto", "exact", "central", "forward"}
-        How every Jacobian of the trim is computed (the design's, Newton's, the Floquet
-        analysis'). "auto" (default): the exact derivative of the RK4 map when the model
-        provides it (the built-in models do), else central differences; see
-        :func:`rotortrim.jacobian`.
         raise InputError(f"model '{model.name}' has no trim constraints: use rotortrim.stabilize")
     max_periods = positive_int(max_periods, "max_periods")
     tol = positive_float(tol, "tol")

@@ -132,6 +132,7 @@ def periodic_orbit(model, controls, x0=None, *, tol=1e-11, max_iter=30, **sampli
     raise TrimNotConverged(f"no periodic orbit found within {max_iter} Newton iterations")
 
 
+@accepts_difference("auto")
 def floquet(model, *, controls=None, x0=None, steps_per_period=None, samples_per_period=1,
             find_orbit=True) -> FloquetResult:
     """Floquet analysis of the periodic orbit of ``model`` at fixed ``controls``.
@@ -147,12 +148,14 @@ def floquet(model, *, controls=None, x0=None, steps_per_period=None, samples_per
     steps_per_period, samples_per_period : int, optional
         RK4 steps per period; samples per period (blade passages) — the multipliers are then
         those of one passage.
+    difference : {"auto", "exact", "central", "forward"}
+        How the monodromy is computed; "auto" (default): exact when the model provides it
+        (resolves multipliers down to ~1e-15), else central differences (~1e-10).
     """
     model = as_model(model)
     sampling = dict(steps_per_period=steps_per_period, samples_per_period=samples_per_period)
     th = np.zeros(model.n_controls) if controls is None else vector(controls, model.n_controls,
                                                                     "controls")
-@accepts_difference("auto")
     if find_orbit:
         x = periodic_orbit(model, th, x0, **sampling)
     else:
@@ -163,6 +166,3 @@ def floquet(model, *, controls=None, x0=None, steps_per_period=None, samples_per
     res = floquet_of_monodromy(phi, model.period / samples_per_period, model.state_names)
     res.x0, res.controls = x, th
     return res
-    difference : {"auto", "exact", "central", "forward"}
-        How the monodromy is computed; "auto" (default): exact when the model provides it
-        (resolves multipliers down to ~1e-15), else central differences (~1e-10).

@@ -110,8 +110,8 @@ fn jacobian<'py>(
     rel_step: Option<f64>,
     serial: bool,
     threads: Option<usize>,
-) -> PyResult<(Arr2<'py>, Arr1<'py>, Arr1<'py>, Arr1<'py>)> {
     exact: bool,
+) -> PyResult<(Arr2<'py>, Arr1<'py>, Arr1<'py>, Arr1<'py>)> {
     let (x0, th) = (from_array1(&x0), from_array1(&theta));
     let m = model.inner.clone();
     let jac = run(py, move |cancel| {

@@ -4,7 +4,8 @@
     rotortrim trim MODEL [--set name=value]... [--measure all|trim-errors] [--method autopilot|newton]
                          [--max-periods N] [--tol X] [--json FILE] [--plot FILE] [--quiet]
     rotortrim floquet MODEL [--set ...] [--json FILE]
-    rotortrim stabilize MODEL [--measure ...] [--no-control] [--periods N] [--json FILE] [--plot FILE]
+    rotortrim stabilize MODEL [--measure ...] [--no-control] [--periods N] [--x0 NAME=VALUE]...
+                              [--json FILE] [--plot FILE]
     rotortrim sweep MODEL --grid NAME=START:STOP:COUNT [--grid ...] [--set ...] [--task floquet]
                           --out FILE [--backend local|dask] [--scheduler ADDRESS] [--workers N]
                           [--resume] [--quiet]
@@ -25,6 +26,7 @@ import numpy as np
 
 from . import models as _models
 from .errors import RotortrimError
+from .floquet import rate_unit, time_unit
 from .sweep import cmd_plot_sweep, cmd_sweep
 
 EXIT_NOT_CONVERGED = 1
@@ -161,15 +163,74 @@ def cmd_floquet(args):
     else:
         fl = floquet(model, steps_per_period=args.steps, samples_per_period=args.samples)
         where = "periodic orbit at zero controls"
-    print(f"Floquet analysis of {model.name} at its {where} "
-          f"(sampling interval {fl.interval:.6g}):")
-    print(fl.table())
+    report = _model_floquet_report(model, fl, args.samples)
+    if report is not None:
+        text, extra = report
+        print(f"Floquet analysis of {model.name} at its {where}:")
+        print(text)
+    else:
+        extra = {}
+        unit = time_unit(model.name)
+        print(f"Floquet analysis of {model.name} at its {where} "
+              f"(sampling interval {fl.interval:.6g}{' ' + unit if unit else ''}):")
+        print(fl.table(time_unit=rate_unit(model.name)))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"model": model.name, "parameters": model.parameters,
-                       "controls": fl.controls.tolist(), "x0": fl.x0.tolist(), **fl.to_dict()},
-                      fh, indent=1)
+                       "controls": fl.controls.tolist(), "x0": fl.x0.tolist(),
+                       "time_unit": time_unit(model.name), "rate_unit": rate_unit(model.name),
+                       **fl.to_dict(), **extra}, fh, indent=1)
     return 0
+
+
+def _gr_floquet_report(model, fl, samples):
+    from .mbc import floquet_report, format_floquet_report
+
+    rep = floquet_report(fl.multipliers, fl.monodromy, fl.interval, samples or 1,
+                         **model.parameters)
+    modes = [{k: ([v.real, v.imag] if isinstance(v, complex) else v) for k, v in md.items()}
+             for md in rep["modes"]]
+    return format_floquet_report(rep), {"ground_resonance": {**rep, "modes": modes}}
+
+
+#: Model-aware Floquet output: model name → f(model, FloquetResult, samples) → (text, JSON
+#: extras). Models not listed print FloquetResult.table in their rate unit.
+FLOQUET_REPORTS = {"ground-resonance": _gr_floquet_report}
+
+
+def _model_floquet_report(model, fl, samples):
+    hook = FLOQUET_REPORTS.get(model.name)
+    return None if hook is None else hook(model, fl, samples)
+
+
+def _parse_x0(items: list[str]):
+    """``--x0 name=value`` items → {state: value}; a value may end in ``deg`` (converted to rad,
+    for angles and rates alike, e.g. ``roll=2deg``, ``roll_dot=10deg``)."""
+    if not items:
+        return None
+    x0: dict[str, float] = {}
+    for item in items:
+        if "=" not in item:
+            raise CliError(f"--x0 expects name=value, got {item!r}")
+        name, value = (v.strip() for v in item.split("=", 1))
+        deg = value.lower().endswith("deg")
+        try:
+            v = float(value[:-3] if deg else value)
+        except ValueError:
+            raise CliError(f"--x0 {name}: {value!r} is not a number") from None
+        x0[name] = float(np.radians(v)) if deg else v
+    return x0
+
+
+def _describe_x0(res) -> str:
+    if res.x0 is None or not np.any(res.x0):
+        return "from rest"
+    parts = []
+    for name, v in zip(res.state_names, res.x0):
+        if v:
+            dv, u = _deg(name, v)
+            parts.append(f"{name} = {dv:g} {u}" if u else f"{name} = {v:g}")
+    return "from " + ", ".join(parts)
 
 
 def cmd_stabilize(args):
@@ -177,17 +238,31 @@ def cmd_stabilize(args):
 
     model = _model(args)
     measure = args.measure
+    x0 = _parse_x0(args.x0)
     with _Progress(args.quiet, f"stabilize {model.name}") as prog:
-        res = stabilize(model, measure=measure, periods=args.periods, control=not args.no_control,
-                        steps_per_period=args.steps, progress=prog)
+        res = stabilize(model, measure=measure, x0=x0, periods=args.periods,
+                        control=not args.no_control, steps_per_period=args.steps, progress=prog)
     state = "controlled" if res.control else "no control"
-    print(f"{model.name} ({state}, measured: {res.measure}): "
+    unit = f" {res.time_unit}" if res.time_unit else ""
+    print(f"{model.name} ({state}, measured: {res.measure}), {_describe_x0(res)}, "
+          f"{res.periods} periods of {res.interval:.6g}{unit}: "
           f"{'settled to a periodic solution' if res.converged else 'did not settle'}; "
           f"final |dx| per period = {res.periodicity[-1]:.3e}")
     print(f"  spectral radius: open loop {res.spectral_radius_open:.6f}"
           + (f", A-BG {res.spectral_radius_closed:.6f}" if res.spectral_radius_closed else "")
           + (f", A-LCA {res.spectral_radius_observer:.6f}" if res.spectral_radius_observer
              else ""))
+    if res.control:
+        print(f"  periods to |dx| < 1e-6: {res.periods_to(1e-6)}, to 1e-8: {res.periods_to(1e-8)}")
+        finals = []
+        for name, v in zip(res.control_names, res.control_history[-1]):
+            dv, u = _deg(name, v)
+            finals.append(f"{name} = {dv:+.6g} {u}" if u else f"{name} = {v:+.6g}")
+        print("  final control (held over each period): " + ", ".join(finals))
+    else:
+        print(f"  |dx| per period grew x{res.periodicity[-1] / res.periodicity[0]:.3g} "
+              f"({res.periodicity[0]:.3e} -> {res.periodicity[-1]:.3e})"
+              if res.periodicity[0] > 0 else "")
     if args.json:
         res.to_json(args.json)
     if args.plot:
@@ -230,7 +305,13 @@ def build_parser() -> argparse.ArgumentParser:
     common(s)
     s.add_argument("--measure", default="all", help="all | comma-separated state names")
     s.add_argument("--no-control", action="store_true", help="free response, no feedback")
-    s.add_argument("--periods", type=int, default=50)
+    s.add_argument("--periods", type=int, default=None,
+                   help="periods to fly (default: the model's; ground-resonance 150, 40 free; "
+                   "else 50)")
+    s.add_argument("--x0", action="append", default=[], metavar="NAME=VALUE",
+                   help="initial disturbance, repeatable (model units; 'deg' suffix for degrees, "
+                   "e.g. roll=2deg); states not named start at zero. Default: the model's "
+                   "(ground-resonance: roll = 1 deg), else zeros")
     s.add_argument("--json", metavar="FILE")
     s.add_argument("--plot", metavar="FILE")
     s.add_argument("--quiet", action="store_true")

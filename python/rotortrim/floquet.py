@@ -15,6 +15,24 @@ from .simulate import accepts_difference, jacobian_full
 #: Physical meaning of the state-name stems, for mode labels.
 GROUP_LABELS = {"beta": "flap", "zeta": "lag", "theta": "pitch", "xi": "lag"}
 
+#: The independent variable of each built-in model: seconds for ``ground-resonance``; the blade
+#: azimuth ψ = Ωt (rad, one revolution = 2π) for the blade models.
+TIME_UNITS = {"ground-resonance": "s", "flap": "rad", "flap-lag-torsion": "rad"}
+
+#: The unit of Floquet exponents (damping, frequency) per model: 1/s for ``ground-resonance``;
+#: "per rev" (multiples of Ω, since d/dψ = Ω⁻¹ d/dt) for the blade models whose time is ψ.
+RATE_UNITS = {"ground-resonance": "1/s", "flap": "per rev", "flap-lag-torsion": "per rev"}
+
+
+def time_unit(model_name: str) -> str:
+    """The time unit of a model ("" when unknown, e.g. your own equations)."""
+    return TIME_UNITS.get(model_name, "")
+
+
+def rate_unit(model_name: str) -> str:
+    """The unit of a model's Floquet exponents ("1/time" when unknown)."""
+    return RATE_UNITS.get(model_name, "1/time")
+
 
 def _stem(name: str) -> str:
     base = name[:-4] if name.endswith("_dot") else name

@@ -71,30 +71,119 @@ def plot_trim(result, path=None, *, overlay=None, labels=("", ""), title=None):
     return fig
 
 
-def plot_stabilize(result, path=None, *, outputs=("pitch", "roll"), overlay=None, title=None):
-    """Outputs (e.g. pitch and roll, degrees) against time on top, the control below (a staircase:
-    it changes once per period) — the layout of the paper's Figs. 3 and 4."""
+#: Display names of states and controls in the stabilization plots.
+NAMES = {"roll": "roll", "pitch": "pitch", "roll_moment": "roll moment M"}
+#: Units of the controls, for axis labels.
+CONTROL_UNITS = {"roll_moment": "N·m"}
+
+
+def _time_label(unit) -> str:
+    if unit == "s":
+        return "time (s)"
+    if unit:
+        return f"time ({unit})"
+    return "time"
+
+
+def plot_stabilize(result, path=None, *, outputs=("roll", "pitch"), overlay=None, title=None):
+    """The paper's Figs. 3 and 4: each output (e.g. roll and pitch, in degrees) against time,
+    the control below it as a staircase (held over each period, changed once per period), and
+    the periodicity error max|Δx| per period on a log scale at the bottom.
+
+    ``overlay`` (e.g. the free response) is drawn dashed on the output panels. The control
+    panel is left out of a run without control (Fig. 4). Times are in the model's unit
+    (seconds for ground-resonance, with the revolutions on the top axis)."""
     plt = _plt()
+    from matplotlib.ticker import ScalarFormatter
+
     outputs = [o for o in outputs if o in result.state_names] or result.state_names[:2]
-    fig, axes = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True, constrained_layout=True)
-    for name in outputs:
+    show_u = bool(result.control) and result.control_history.size > 0
+    heights = [1.0] * len(outputs) + ([0.8] if show_u else []) + [0.7]
+    fig, axes = plt.subplots(len(heights), 1, figsize=(8.0, 1.9 * sum(heights) + 1.2),
+                             sharex=True, constrained_layout=True,
+                             gridspec_kw={"height_ratios": heights})
+    tau = result.interval or (result.t[-1] / max(len(result.periodicity), 1))
+    n_per = len(result.periodicity)
+    edges = tau * np.arange(n_per + 1)
+    colors = {"roll": "tab:blue", "pitch": "tab:orange"}
+    for ax, name in zip(axes, outputs):
         v, unit = _deg(name, result.state(name))
-        axes[0].plot(result.t, v, label=f"{name}{f' ({unit})' if unit else ''}")
-    if overlay is not None:
-        for name in outputs:
-            v, _ = _deg(name, overlay.state(name))
-            axes[0].plot(overlay.t, v, "--", lw=0.8, label=f"{name}, no control")
-    axes[0].set_ylabel("angle (deg)")
-    axes[0].legend(fontsize=8)
-    for i, name in enumerate(result.control_names):
-        axes[1].step(result.t, result.u[:, i], where="post", label=name)
-    axes[1].set_ylabel("control " + ", ".join(result.control_names) + (
-        " (N·m)" if "M" in result.control_names or "roll_moment" in result.control_names else ""))
-    axes[1].set_xlabel("time")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    state = "controlled" if result.control else "no control"
-    fig.suptitle(title or f"{result.model}: {state}, measured {result.measure}")
+        c = colors.get(name, None)
+        if overlay is not None:
+            ov, _ = _deg(name, overlay.state(name))
+            ax.plot(overlay.t, ov, "--", lw=0.8, color="0.55", label="no control")
+        ax.plot(result.t, v, lw=1.0, color=c, label="controlled" if overlay is not None else None)
+        ax.axhline(0.0, color="0.4", lw=0.6)
+        ax.set_ylabel(f"{NAMES.get(name, name)}" + (f" ({unit})" if unit else ""))
+        if overlay is not None:
+            ax.legend(fontsize=8, loc="upper right")
+    row = len(outputs)
+    if show_u:
+        ax = axes[row]
+        row += 1
+        single = len(result.control_names) == 1
+        for i, name in enumerate(result.control_names):
+            vals = result.control_history[:, i]
+            c = "tab:green" if single else f"C{i}"
+            ax.stairs(vals, edges, baseline=None, lw=1.4, color=c, label=NAMES.get(name, name))
+            if single:
+                v = vals[-1]
+                final = (f"{v:,.0f}" if abs(v) >= 100 else f"{v:.4g}").replace("-", "\u2212")
+                ax.annotate(f"final {final} {CONTROL_UNITS.get(name, '')}".rstrip(),
+                            xy=(edges[-1], v), xytext=(-4, 6), textcoords="offset points",
+                            ha="right", fontsize=8, color=c)
+        if not single:
+            ax.legend(fontsize=8, ncol=len(result.control_names), loc="best")
+        ax.axhline(0.0, color="0.4", lw=0.6)
+        unit = {CONTROL_UNITS.get(nm, "") for nm in result.control_names} - {""}
+        label = ", ".join(NAMES.get(nm, nm) for nm in result.control_names)
+        ax.set_ylabel(label + (f" ({unit.pop()})" if len(unit) == 1 else ""))
+        fmt = ScalarFormatter(useMathText=True)
+        fmt.set_powerlimits((-3, 4))
+        ax.yaxis.set_major_formatter(fmt)
+    ax = axes[row]
+    per = np.asarray(result.periodicity)
+    ax.semilogy(edges[1:], np.where(per > 0, per, np.nan), ".-", ms=3, lw=0.8, color="tab:red")
+    from matplotlib.ticker import NullFormatter
+
+    ax.yaxis.set_minor_formatter(NullFormatter())
+    if result.tol and result.control:
+        ax.axhline(result.tol, color="0.3", ls=":", lw=1.0)
+        ax.annotate(f"tol {result.tol:g}", xy=(edges[0], result.tol), xytext=(2, 3),
+                    textcoords="offset points", fontsize=8, color="0.3")
+    settled = result.periods_to(result.tol) if result.tol else None
+    if settled is not None and result.control:
+        ax.axvline(edges[settled], color="tab:red", lw=0.6, alpha=0.6)
+        for a in axes[:-1]:
+            a.axvline(edges[settled], color="tab:red", lw=0.6, alpha=0.4)
+        ax.annotate(f"settled: period {settled}", xy=(edges[settled], per.max()),
+                    xytext=(4, -10), textcoords="offset points", fontsize=8, color="tab:red")
+    ax.set_ylabel(r"max$|\Delta x|$ per period")
+    ax.set_xlabel(_time_label(result.time_unit))
+    ax.set_xlim(0.0, edges[-1])
+    for a in axes:
+        a.grid(alpha=0.3)
+    if result.time_unit == "s" and result.parameters.get("Omega"):
+        rev = 2 * np.pi / result.parameters["Omega"]
+        top = axes[0].secondary_xaxis("top", functions=(lambda t: t / rev, lambda r: r * rev))
+        top.set_xlabel("revolutions", fontsize=9)
+    if result.control:
+        measured = "all states" if result.measure == "all" else \
+            ", ".join(result.measure.split(",")) + " (observer)"
+        head = title or f"{result.model}: controlled, measured: {measured}"
+        status = (f"settled: max|Δx| < {result.tol:g} from period {settled}" if settled else
+                  f"not settled: max|Δx| = {per[-1]:.2e} in period {n_per}")
+    else:
+        head = title or f"{result.model}: no control"
+        status = f"max|Δx| per period ×{per[-1] / per[0]:.3g} over {n_per} periods" if \
+            per.size and per[0] > 0 else ""
+    sub = [f"open loop ρ(A) = {result.spectral_radius_open:.4f}"] if \
+        result.spectral_radius_open is not None else []
+    if result.spectral_radius_closed is not None:
+        sub.append(f"ρ(A−BG) = {result.spectral_radius_closed:.4f}")
+    if result.spectral_radius_observer is not None:
+        sub.append(f"ρ(A−LCA) = {result.spectral_radius_observer:.4f}")
+    fig.suptitle(head + "\n" + "; ".join(filter(None, [status, ", ".join(sub)])), fontsize=10)
     if path is not None:
         fig.savefig(path, dpi=130)
         plt.close(fig)

@@ -145,6 +145,9 @@ class StabilizeResult:
     spectral_radius_open: float | None = None
     spectral_radius_closed: float | None = None
     spectral_radius_observer: float | None = None
+    x0: np.ndarray | None = None  # the initial disturbance
+    interval: float | None = None  # sampling interval τ: the control changes every τ
+    time_unit: str = ""  # of t and τ ("s" for ground-resonance, "rad" of ψ for blade models)
     extra: dict = field(default_factory=dict)
 
     def state(self, name: str) -> np.ndarray:
@@ -169,6 +172,11 @@ class StabilizeResult:
             "spectral_radius_open_loop": self.spectral_radius_open,
             "spectral_radius_closed_loop": self.spectral_radius_closed,
             "spectral_radius_observer": self.spectral_radius_observer,
+            "periods_to_1e-6": self.periods_to(1e-6),
+            "periods_to_1e-8": self.periods_to(1e-8),
+            "x0": self.x0,
+            "interval": self.interval,
+            "time_unit": self.time_unit,
             "time": self.t,
             "states": {n: self.x[:, i] for i, n in enumerate(self.state_names)},
             "controls": {n: self.u[:, i] for i, n in enumerate(self.control_names)},

@@ -7,15 +7,134 @@ import numpy as np
 
 from ._validate import positive_float, positive_int, vector
 from .errors import InputError
+from .floquet import time_unit
 from .model import as_model
 from .observer import Estimator, measurement_matrix
 from .results import StabilizeResult
 from .riccati import dlqr, observer_gain
 from .simulate import jacobian_full, trajectory
 
+#: Reference angle of the ``ground-resonance`` defaults: the size of the default roll step and
+#: the angle reference of its Riccati scaling (rad; 1°).
+GR_REFERENCE_ANGLE = float(np.radians(1.0))
+
+
+def _gr_state_scale(model) -> np.ndarray:
+    """``ground-resonance`` state references: θ_ref = 1° for every angle (the lags ξ_k, pitch,
+    roll) and θ_ref·Ω for every rate: the model's motions are at frequencies of the order of Ω
+    (in the blade frame the regressing and advancing lag whirl at |ω − Ω| ≈ 8–10 rad/s, the
+    body modes at 12–19 rad/s, the advancing lag reaches 37 rad/s at Ω = 27 rad/s)."""
+    s = np.full(model.n_states, GR_REFERENCE_ANGLE)
+    s[model.n_states // 2 :] *= model.parameters["Omega"]
+    return s
+
+
+def _gr_control_scale(model) -> np.ndarray:
+    """``ground-resonance`` moment reference: the base roll moment whose impulse over one
+    revolution, M_ref·T, gives the roll inertia (m_y + N m_b) h² the reference rate θ_ref·Ω:
+    M_ref = (m_y + N m_b) h² θ_ref Ω² / 2π (7418 N·m at the defaults)."""
+    p = model.parameters
+    inertia = (p["m_y"] + p["N"] * p["m_b"]) * p["h"] ** 2
+    return np.array([inertia * GR_REFERENCE_ANGLE * p["Omega"] ** 2 / (2 * np.pi)])
+
+
+def _gr_output_scale(model, C, state_scale) -> np.ndarray:
+    """``ground-resonance`` measurement reference for the observer: a tenth of the reference
+    of the measured quantity (pitch and roll known to 0.1° when θ_ref = 1°)."""
+    return 0.1 * _measured_scale(C, state_scale)
+
+
 #: Reference magnitudes that make unit Riccati weights sensible for dimensional models:
-#: Q = diag(1/s_x²), R = diag(1/s_u²). Models not listed use 1 for everything.
-DEFAULT_SCALES: dict[str, dict] = {}
+#: Q = diag(1/s_x²), R = diag(1/s_u²) for the controller and, dually, Q_o = diag(s_x²),
+#: R_o = diag(s_y²) for the observer (see :func:`observer_weights`). Each entry maps
+#: ``"state_scale"`` / ``"control_scale"`` to a function of the model returning s_x / s_u, and
+#: optionally ``"output_scale"`` to a function ``(model, C, s_x)`` returning s_y. Models not
+#: listed use 1 for everything (and the observer weights of :func:`observer_weights`' legacy
+#: rule).
+DEFAULT_SCALES: dict[str, dict] = {
+    "ground-resonance": {
+        "state_scale": _gr_state_scale,
+        "control_scale": _gr_control_scale,
+        "output_scale": _gr_output_scale,
+    },
+}
+
+
+def _gr_disturbance(model) -> np.ndarray:
+    x = np.zeros(model.n_states)
+    x[model.state_names.index("roll")] = GR_REFERENCE_ANGLE
+    return x
+
+
+#: The initial disturbance ``stabilize`` starts from when ``x0`` is None, per model: a function
+#: of the model returning x0. ``ground-resonance``: a roll step of 1° (everything else at rest),
+#: the paper's "step input in roll". Models not listed start from zeros.
+DEFAULT_DISTURBANCE: dict[str, object] = {"ground-resonance": _gr_disturbance}
+
+#: Default number of periods of ``stabilize`` per model, controlled and free (``control=False``);
+#: models not listed fly 50. ``ground-resonance``: 150 controlled (the default run settles to
+#: 1e-8 in under 90), 40 free (the unstable multiplier 1.078 grows the roll step about 20-fold).
+DEFAULT_PERIODS: dict[str, dict[str, int]] = {"ground-resonance": {"control": 150, "free": 40}}
+
+
+def initial_state(model, x0=None) -> np.ndarray:
+    """The initial state of a stabilization run.
+
+    ``None``: the model's :data:`DEFAULT_DISTURBANCE` (else zeros); a mapping
+    ``{state name: value}``: those states (model units, rad and rad/s), the rest zero; else an
+    array of length n_states.
+    """
+    n = model.n_states
+    if x0 is None:
+        make = DEFAULT_DISTURBANCE.get(model.name)
+        return np.zeros(n) if make is None else vector(make(model), n, "default x0")
+    if isinstance(x0, dict):
+        x = np.zeros(n)
+        for name, value in x0.items():
+            if name not in model.state_names:
+                raise InputError(f"unknown state {name!r} in x0; choose from: "
+                                 f"{', '.join(model.state_names)}")
+            x[model.state_names.index(name)] = vector(value, 1, f"x0[{name!r}]")[0]
+        return x
+    return vector(x0, n, "x0")
+
+
+def _measured_scale(C, state_scale) -> np.ndarray:
+    """s_y,i = √(Σ_j C_ij² s_x,j²): the reference of each measured combination."""
+    return np.sqrt((np.asarray(C) ** 2) @ (np.asarray(state_scale) ** 2))
+
+
+def observer_weights(model, C, state_scale, *, Q=None, observer_Q=None, observer_R=None):
+    """Weights (Q_o, R_o) of the observer's Riccati problem, the dual LQR on (Aᵀ, (CA)ᵀ).
+
+    The observer gain is the transpose of an LQR gain for the dual system, so its weights are
+    the duals of the controller's: where the controller weighs deviations by 1/s² (unit weights
+    on z/s_x), the observer weighs by s² (the expected size of the estimation error, as the
+    process-noise covariance of a Kalman filter): Q_o = diag(s_x²), R_o = diag(s_y²), with
+    s_y the measurement reference — the model's ``"output_scale"`` entry of
+    :data:`DEFAULT_SCALES`, else the reference of the measured combination,
+    √(Σ_j C_ij² s_x,j²). This rule applies when the model has a ``DEFAULT_SCALES`` entry or
+    ``state_scale`` was given (and ``Q`` was not); ``state_scale`` is the argument of
+    :func:`stabilize` (None: the model's default).
+
+    Otherwise (unscaled models, or an explicit controller ``Q``) the legacy rule holds:
+    Q_o = Q and R_o = (mean of Q's diagonal on the measured states)·1.
+
+    ``observer_Q`` / ``observer_R`` given explicitly override either rule.
+    """
+    p = C.shape[0]
+    entry = DEFAULT_SCALES.get(model.name, {})
+    scaled = Q is None and (bool(entry) or state_scale is not None)
+    sx = design_weights(model, Q, None, state_scale, None)[2]
+    if scaled:
+        Qo = np.diag(sx**2)
+        sy = entry["output_scale"](model, C, sx) if "output_scale" in entry else \
+            _measured_scale(C, sx)
+        Ro = np.diag(np.asarray(sy, dtype=float) ** 2)
+    else:
+        Qo = np.diag(1.0 / sx**2) if Q is None else Q
+        Ro = np.eye(p) * _output_weight(C, Qo)
+    return (Qo if observer_Q is None else observer_Q), (Ro if observer_R is None else observer_R)
 
 
 def design_weights(model, Q, R, state_scale, control_scale):
@@ -37,9 +156,10 @@ def design_weights(model, Q, R, state_scale, control_scale):
     return Qd, Rd, sx, su
 
 
-def stabilize(model, *, measure=None, x0=None, periods=50, control=True, controls0=None, Q=None,
-              R=None, state_scale=None, control_scale=None, observer="current", tol=1e-8,
-              steps_per_period=None, samples_per_period=1, progress=None) -> StabilizeResult:
+def stabilize(model, *, measure=None, x0=None, periods=None, control=True, controls0=None,
+              Q=None, R=None, state_scale=None, control_scale=None, observer="current",
+              observer_Q=None, observer_R=None, tol=1e-8, steps_per_period=None,
+              samples_per_period=1, progress=None) -> StabilizeResult:
     """Fly a system with no trim constraints to a periodic solution by discrete feedback.
 
     Once per period the change of state Δx_n = x_n − x_{n−1} (or its estimate from the measured
@@ -52,10 +172,12 @@ def stabilize(model, *, measure=None, x0=None, periods=50, control=True, control
     model : Model or str
     measure : None, "all", list of state names, or (p, n) array
         e.g. ``["pitch", "roll"]``.
-    x0 : array (n,), optional
-        The initial disturbance (default: the model's, else zeros).
-    periods : int
-        Periods to simulate (default 50).
+    x0 : array (n,) or dict {state name: value}, optional
+        The initial disturbance (default: the model's :data:`DEFAULT_DISTURBANCE`, else zeros;
+        ``ground-resonance``: roll = 1°); a dict sets the named states, the rest zero.
+    periods : int, optional
+        Periods to simulate (default: the model's :data:`DEFAULT_PERIODS`, else 50;
+        ``ground-resonance``: 150 controlled, 40 free).
     control : bool
         False simulates the free response (no feedback).
     Q, R : arrays, optional
@@ -64,6 +186,9 @@ def stabilize(model, *, measure=None, x0=None, periods=50, control=True, control
     state_scale, control_scale : float or array, optional
         Reference magnitudes (default: the model's entry in ``DEFAULT_SCALES``, else 1).
     observer : {"current", "paper"}
+    observer_Q, observer_R : arrays, optional
+        Weights of the observer's dual Riccati problem (n × n, p × p); default from
+        :func:`observer_weights`: Q_o = diag(s_x²), R_o = diag(s_y²) for scaled models.
     tol : float
         Periodicity tolerance for ``converged`` (max|Δx| in the last period).
     """
@@ -71,9 +196,12 @@ def stabilize(model, *, measure=None, x0=None, periods=50, control=True, control
     n, m = model.n_states, model.n_controls
     if m == 0:
         raise InputError(f"model '{model.name}' has no controls to stabilize with")
+    if periods is None:
+        periods = DEFAULT_PERIODS.get(model.name, {}).get("control" if control else "free", 50)
     periods = positive_int(periods, "periods")
     tol = positive_float(tol, "tol")
-    x = np.zeros(n) if x0 is None else vector(x0, n, "x0")
+    x = initial_state(model, x0)
+    x_start = x.copy()
     u = np.zeros(m) if controls0 is None else vector(controls0, m, "controls0")
     sampling = dict(steps_per_period=steps_per_period, samples_per_period=samples_per_period)
     tau = model.period / samples_per_period
@@ -91,7 +219,9 @@ def stabilize(model, *, measure=None, x0=None, periods=50, control=True, control
         G = lqr.G
         rho_closed = float(np.max(np.abs(lqr.closed_loop_eigenvalues)))
         if C is not None:
-            ob = observer_gain(A, C, Qd, np.eye(C.shape[0]) * _output_weight(C, Qd))
+            Qo, Ro = observer_weights(model, C, state_scale, Q=Q, observer_Q=observer_Q,
+                                      observer_R=observer_R)
+            ob = observer_gain(A, C, Qo, Ro)
             L = ob.L
             rho_obs = float(np.max(np.abs(ob.error_eigenvalues)))
             est = Estimator(A, B, C, L, observer)
@@ -121,6 +251,7 @@ def stabilize(model, *, measure=None, x0=None, periods=50, control=True, control
         control_names=model.control_names, parameters=model.parameters, measure=measure_name,
         tol=tol, A=A, B=B, G=G, L=L, spectral_radius_open=rho_open,
         spectral_radius_closed=rho_closed, spectral_radius_observer=rho_obs,
+        x0=x_start, interval=tau, time_unit=time_unit(model.name),
     )
 
 

@@ -156,7 +156,7 @@ def test_trim_result_json(flap, tmp_path):
     assert all(len(z) == 2 for z in mults)
     fig = res.plot(tmp_path / "t.png")
     assert (tmp_path / "t.png").stat().st_size > 10_000
-    assert len(fig.axes) == 2
+    assert len(fig.axes) == 3  # trim errors, controls, convergence on a log scale
 
 
 def test_not_converged_is_reported(flap):
@@ -208,7 +208,7 @@ def test_bad_inputs_raise_typed_errors(flap):
 
 
 def test_divergence_is_a_typed_error():
-    m = rotortrim.models.get("flap", P=0.0, gamma=0.0)
+    m = rotortrim.models.get("flap", P=0.0, gamma=0.0, beta0_target=0.0)
     with pytest.raises(rotortrim.SimulationDiverged, match="exceeds the bound") as exc:
         rotortrim.period_map(m, [0.0, 1e6], np.zeros(3))
     assert isinstance(exc.value, FloatingPointError)

@@ -22,8 +22,8 @@ Progress = Callable[[int, int, float], None]
 @accepts_difference("auto")
 def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_periods=100,
          tol=1e-6, observer="current", method="autopilot", steps_per_period=None,
-         samples_per_period=1, floquet=True, raise_on_failure=False,
-         progress: Progress | None = None) -> TrimResult:
+         samples_per_period=1, floquet=True, raise_on_failure=False, observer_start="jacobian",
+         relinearize: int | None = None, progress: Progress | None = None) -> TrimResult:
     """Trim ``model``: find controls Θ and a periodic orbit x0 with x(τ) = x0 and g = d.
 
     The auto-pilot (``method="autopilot"``) linearizes once at the initial guess: the
@@ -48,6 +48,14 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
         Convergence tolerance on max|g − d| and max|Δx| (default 1e-6).
     observer : {"current", "paper"}
         The estimator when not everything is measured; see :mod:`rotortrim.observer`.
+    observer_start : {"jacobian", "zero"}
+        The estimate the observer starts from. "jacobian" (default): Ẑ_1 = Z_1, which the
+        Jacobian's base run measured in full (the paper assumes the Jacobian is available even
+        when the states are not measurable in the loop); "zero": Ẑ_0 = 0.
+    relinearize : int, optional
+        Recompute the Jacobian, the gain G and the observer gain L at the current state and
+        controls every ``relinearize`` periods (gain scheduling; each costs 2(n+m) extra
+        simulated periods). Default None: one design at the initial guess, as in the paper.
     method : {"autopilot", "newton"}
         "newton" is Newton periodic shooting on the same map and Jacobian (a cross-check).
     steps_per_period, samples_per_period : int, optional
@@ -83,8 +91,12 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
         res = newton_trim(model, x, theta, tol=tol, max_iter=max_periods, progress=progress,
                           **sampling)
     elif method == "autopilot":
+        if observer_start not in ("jacobian", "zero"):
+            raise InputError(f"observer_start must be 'jacobian' or 'zero', not {observer_start!r}")
+        if relinearize is not None:
+            relinearize = positive_int(relinearize, "relinearize")
         res = _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer, sampling,
-                         progress)
+                         progress, observer_start, relinearize)
     else:
         raise InputError(f"method must be 'autopilot' or 'newton', not {method!r}")
     if floquet and res.converged:
@@ -103,7 +115,7 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
 
 
 def _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer_kind, sampling,
-               progress):
+               progress, observer_start="jacobian", relinearize=None):
     n, m = model.n_states, model.n_controls
     d = model.targets
     with noting(f"while computing the Jacobian of '{model.name}' at the initial guess (period 1 "
@@ -123,6 +135,7 @@ def _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer_kind, 
     x_next, g = jr.x_end, jr.g
     dtheta = np.zeros(m)
     converged = False
+    redesigns = 0
     k = 0
     for k in range(1, max_periods + 1):
         if k > 1:
@@ -147,12 +160,30 @@ def _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer_kind, 
             converged = True
             break
         z = np.concatenate([dx, e])
-        zhat = z if est is None else est.update(C @ z, dtheta)
+        if est is None:
+            zhat = z
+        elif k == 1 and observer_start == "jacobian":
+            zhat = est.start(z)
+        else:
+            zhat = est.update(C @ z, dtheta)
         dtheta = -G @ zhat
         theta = theta + dtheta
         x = x_next
-    return _result(model, "autopilot", converged, k, history, x, errors, periodicity, tol,
-                   measure_name, est, observer_kind, A, B, G, L, lqr)
+        if relinearize and k % relinearize == 0:
+            with noting(f"while re-linearizing '{model.name}' after period {k} of the trim"):
+                jr = jacobian_full(model, x, theta, **sampling)
+            A, B = discrete_model(jr.J, n)
+            lqr = dlqr(A, B, Q, R)
+            G = lqr.G
+            redesigns += 1
+            if est is not None:
+                L = observer_gain(A, C).L
+                est.retune(A, B, L)
+    res = _result(model, "autopilot", converged, k, history, x, errors, periodicity, tol,
+                  measure_name, est, observer_kind, A, B, G, L, lqr)
+    res.periods_simulated += redesigns * 2 * (n + m)
+    res.extra["relinearizations"] = redesigns
+    return res
 
 
 def _result(model, method, converged, k, history, x, errors, periodicity, tol, measure_name, est,

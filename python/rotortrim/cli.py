@@ -20,12 +20,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 import numpy as np
 
 from . import models as _models
-from .errors import RotortrimError
+from .errors import InputError, RotortrimError
 from .floquet import rate_unit, time_unit
 from .sweep import cmd_plot_sweep, cmd_sweep
 
@@ -33,8 +34,9 @@ EXIT_NOT_CONVERGED = 1
 EXIT_BAD_INPUT = 2
 
 
-class CliError(Exception):
-    pass
+class CliError(InputError):
+    """Bad command-line input (a subclass of InputError, so that it is caught the same way
+    whether this module runs as ``rotortrim`` or as ``python -m rotortrim.cli``)."""
 
 
 def _parse_set(items: list[str]) -> dict[str, float]:
@@ -373,6 +375,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("rotortrim: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. `rotortrim models | head`: stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

@@ -61,6 +61,16 @@ class Estimator:
         self.z = np.zeros(A.shape[0])
         self.Ac = A - L @ C @ A
 
+    def start(self, z: np.ndarray) -> np.ndarray:
+        """Start from a known Z (e.g. the one the Jacobian's base run measured in full)."""
+        self.z = np.array(z, dtype=float)
+        return self.z
+
+    def retune(self, A, B, L) -> None:
+        """New discrete model and gain (after a re-linearization); the estimate is kept."""
+        self.A, self.B, self.L = A, B, L
+        self.Ac = A - L @ self.C @ A
+
     def update(self, y: np.ndarray, dtheta_prev: np.ndarray) -> np.ndarray:
         if self.kind == "current":
             zbar = self.A @ self.z + self.B @ dtheta_prev

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,13 +30,21 @@ class Case:
     title: str
     params: dict
     measure: str
+    options: dict = field(default_factory=dict)
 
+
+#: Case 3 re-linearized every 5 periods: not in the paper (which designs once, at Θ = 0); with
+#: this model's weak pitch-to-lag coupling the single design is too fragile (docs/paper_cases.md).
+RELIN = {"relinearize": 5}
 
 CASES = [
     Case("case1", "baseline, all states measured", {}, "all"),
     Case("case2", "baseline, trim errors only", {}, "trim-errors"),
     Case("case3", "unstable rotor, trim errors only (observer)", UNSTABLE, "trim-errors"),
     Case("case3-all", "unstable rotor, all states measured", UNSTABLE, "all"),
+    Case("case3-relin", "unstable, trim errors only, re-linearized every 5", UNSTABLE,
+         "trim-errors", RELIN),
+    Case("case3-all-relin", "unstable, all states, re-linearized every 5", UNSTABLE, "all", RELIN),
 ]
 
 
@@ -44,7 +52,7 @@ def _trim_case(case: Case, max_periods: int):
     model = models.flap_lag_torsion(**case.params)
     note = ""
     try:
-        res = trim(model, measure=case.measure, max_periods=max_periods, tol=1e-6)
+        res = trim(model, measure=case.measure, max_periods=max_periods, tol=1e-6, **case.options)
     except SimulationDiverged as exc:
         res = exc.result
         note = f"diverged in period {res.iterations + 1}"
@@ -52,7 +60,7 @@ def _trim_case(case: Case, max_periods: int):
     return model, res, newton, note
 
 
-def run_paper(out: str, quiet: bool = False, max_periods: int = 100) -> int:
+def run_paper(out: str, quiet: bool = False, max_periods: int = 300) -> int:
     """Run every case, write figures and JSON to ``out``, print the table; return an exit code."""
     from .plotting import plot_trim
 
@@ -78,6 +86,8 @@ def run_paper(out: str, quiet: bool = False, max_periods: int = 100) -> int:
             "max_multiplier": fl.spectral_radius,
             "max_lag_multiplier": max(lag) if lag else None,
             "multipliers": [[z.real, z.imag] for z in fl.multipliers],
+            "options": case.options,
+            "periods_simulated": res.periods_simulated,
             "closed_loop_spectral_radius": res.extra.get("closed_loop_spectral_radius"),
             "observer_spectral_radius": res.extra.get("observer_spectral_radius"),
         })
@@ -90,6 +100,9 @@ def run_paper(out: str, quiet: bool = False, max_periods: int = 100) -> int:
     plot_trim(runs["case3"], os.path.join(out, "fig2_case3.png"), overlay=runs["case3-all"],
               labels=("observer", "all states"),
               title="Fig. 2: unstable rotor, observer (solid) and all states measured (dashed)")
+    plot_trim(runs["case3-relin"], os.path.join(out, "fig2b_case3_relinearized.png"),
+              overlay=runs["case3-all-relin"], labels=("observer", "all states"),
+              title="Unstable rotor, Jacobian and gains re-linearized every 5 periods")
     gr = _ground_resonance(out, say)
     summary = {"flap_lag_torsion": rows, "ground_resonance": gr}
     with open(os.path.join(out, "summary.json"), "w") as fh:
@@ -108,7 +121,7 @@ def _ground_resonance(out: str, say) -> dict:
     try:
         model = models.ground_resonance()
         ctl = stabilize(model, measure=["pitch", "roll"])
-        free = stabilize(model, control=False, periods=len(ctl.periodicity))
+        free = stabilize(model, control=False)
     except RotortrimError as exc:
         return {"error": str(exc), "lines": [f"ground resonance: {exc}"]}
     ctl.to_json(os.path.join(out, "fig3_ground_resonance_controlled.json"))
@@ -140,14 +153,14 @@ def _ground_resonance(out: str, say) -> dict:
 
 
 def _table(rows) -> str:
-    head = (f"{'case':<10} {'measured':<12} {'result':<22} {'to 1e-3':>7} {'to 1e-6':>7} "
+    head = (f"{'case':<16} {'measured':<12} {'result':<22} {'to 1e-3':>7} {'to 1e-6':>7} "
             f"{'θ0, θs, θc (deg)':>28} {'max|Λ|':>8} {'lag |Λ|':>8}")
     lines = ["flap-lag-torsion (auto-pilot, unit weights, from Θ = 0; multipliers at the Newton trim)",
              head, "-" * len(head)]
     for r in rows:
         res = "converged" if r["converged"] else (r["note"] or "not converged")
         c = ", ".join(f"{v:+.4f}" for v in r["controls_deg"])
-        lines.append(f"{r['case']:<10} {r['measure']:<12} {res:<22} "
+        lines.append(f"{r['case']:<16} {r['measure']:<12} {res:<22} "
                      f"{str(r['periods_to_1e-3']):>7} {str(r['periods_to_1e-6']):>7} {c:>28} "
                      f"{r['max_multiplier']:>8.4f} {r['max_lag_multiplier'] or 0:>8.4f}")
     return "\n".join(lines)

@@ -37,34 +37,47 @@ def _deg(name: str, values: np.ndarray):
 
 
 def plot_trim(result, path=None, *, overlay=None, labels=("", ""), title=None):
-    """Trim errors (top) and controls (bottom) against period, the paper's Fig. 1 layout.
+    """Trim errors (top) and controls (middle) against period, the paper's Fig. 1 layout, with the
+    convergence on a log scale below (max|g − d| and max|Δx| per period, the tolerance dashed).
 
     ``overlay`` is a second TrimResult drawn dashed on the same axes (e.g. the all-states-measured
     run beside the observer run, as in the paper's Fig. 2)."""
     plt = _plt()
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.5, 7), sharex=True, constrained_layout=True)
+    fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(7.5, 8.5), sharex=True,
+                                        constrained_layout=True,
+                                        gridspec_kw={"height_ratios": [3, 3, 2]})
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     runs = [(result, "-", labels[0])] + ([(overlay, "--", labels[1])] if overlay is not None else [])
     unit_e = unit_c = ""
     for res, style, lab in runs:
         k = np.arange(1, len(res.trim_errors) + 1)
+        marker = "o" if style == "-" and len(k) <= 60 else None
+        suffix = f" {lab}" if lab else ""
         for i, name in enumerate(res.constraint_names):
             v, unit_e = _deg(name, res.trim_errors[:, i])
-            ax1.plot(k, v, style, color=colors[i % len(colors)], marker="o" if style == "-" else None,
-                     ms=3, label=f"{LABELS.get(name, name)}{' ' + lab if lab else ''}")
+            ax1.plot(k, v, style, color=colors[i % len(colors)], marker=marker, ms=3,
+                     label=f"{LABELS.get(name, name)}{suffix}")
         for i, name in enumerate(res.control_names):
             v, unit_c = _deg(name, res.control_history[:, i])
-            ax2.plot(k, v, style, color=colors[i % len(colors)], marker="o" if style == "-" else None,
-                     ms=3, label=f"{LABELS.get(name, name)}{' ' + lab if lab else ''}")
+            ax2.plot(k, v, style, color=colors[i % len(colors)], marker=marker, ms=3,
+                     label=f"{LABELS.get(name, name)}{suffix}")
+        if len(k):
+            ax3.semilogy(k, np.max(np.abs(res.trim_errors), axis=1), style, color="C3",
+                         label=f"max|g − d|{suffix}")
+            ax3.semilogy(k, np.maximum(res.periodicity, 1e-300), style, color="C7",
+                         label=f"max|Δx|{suffix}")
+    ax3.axhline(result.tol, color="0.4", lw=0.8, ls=":", label=f"tol {result.tol:g}")
     ax1.axhline(0, color="0.6", lw=0.8)
     ax1.set_ylabel(f"trim error{f' ({unit_e})' if unit_e else ''}")
     ax2.set_ylabel(f"control{f' ({unit_c})' if unit_c else ''}")
-    ax2.set_xlabel("period (revolution) n")
-    ax1.legend(fontsize=8, ncol=2)
-    ax2.legend(fontsize=8, ncol=2)
-    for ax in (ax1, ax2):
+    ax3.set_ylabel("error (rad)")
+    ax3.set_xlabel("period (revolution) n")
+    for ax in (ax1, ax2, ax3):
+        ax.legend(fontsize=7, ncol=2)
         ax.grid(alpha=0.3)
-    fig.suptitle(title or f"Trim of {result.model} ({result.method}, measured: {result.measure})")
+    status = "converged" if result.converged else "not converged"
+    fig.suptitle(title or f"Trim of {result.model} ({result.method}, measured: {result.measure}, "
+                          f"{status} in {result.iterations} periods)")
     if path is not None:
         fig.savefig(path, dpi=130)
         plt.close(fig)

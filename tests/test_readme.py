@@ -41,10 +41,16 @@ def test_python_snippet_runs(tmp_path, monkeypatch):
     assert (tmp_path / "trim.json").exists() and (tmp_path / "trim.png").exists()
 
 
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    """One directory for all the README's commands, run in order (a plot reads a sweep's file)."""
+    return tmp_path_factory.mktemp("readme")
+
+
 @pytest.mark.parametrize("cmd", commands())
-def test_cli_command_runs(cmd, tmp_path):
+def test_cli_command_runs(cmd, workdir):
     args = shlex.split(cmd)[1:]
-    p = subprocess.run([sys.executable, "-m", "rotortrim.cli", *args], cwd=tmp_path,
+    p = subprocess.run([sys.executable, "-m", "rotortrim.cli", *args], cwd=workdir,
                        capture_output=True, text=True, timeout=900,
                        env={**os.environ, "MPLBACKEND": "Agg"})
     assert p.returncode == 0, p.stdout + p.stderr

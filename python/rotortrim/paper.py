@@ -52,7 +52,7 @@ def _trim_case(case: Case, max_periods: int):
     model = models.flap_lag_torsion(**case.params)
     note = ""
     try:
-        res = trim(model, measure=case.measure, max_periods=max_periods, tol=1e-6, **case.options)
+        res = trim(model, measure=case.measure, max_periods=max_periods, tol=1e-7, **case.options)
     except SimulationDiverged as exc:
         res = exc.result
         note = f"diverged in period {res.iterations + 1}"
@@ -60,7 +60,7 @@ def _trim_case(case: Case, max_periods: int):
     return model, res, newton, note
 
 
-def run_paper(out: str, quiet: bool = False, max_periods: int = 300) -> int:
+def run_paper(out: str, quiet: bool = False, max_periods: int = 400) -> int:
     """Run every case, write figures and JSON to ``out``, print the table; return an exit code."""
     from .plotting import plot_trim
 

@@ -150,6 +150,13 @@ class StabilizeResult:
     time_unit: str = ""  # of t and τ ("s" for ground-resonance, "rad" of ψ for blade models)
     extra: dict = field(default_factory=dict)
 
+    #: At most this many time samples go into the JSON (every RK4 step of a long run would make
+    #: it tens of megabytes); the per-period arrays are always complete.
+    json_max_samples: int = 5_000
+
+    def _stride(self) -> int:
+        return max(1, -(-len(self.t) // self.json_max_samples))
+
     def state(self, name: str) -> np.ndarray:
         return self.x[:, self.state_names.index(name)]
 
@@ -177,9 +184,10 @@ class StabilizeResult:
             "x0": self.x0,
             "interval": self.interval,
             "time_unit": self.time_unit,
-            "time": self.t,
-            "states": {n: self.x[:, i] for i, n in enumerate(self.state_names)},
-            "controls": {n: self.u[:, i] for i, n in enumerate(self.control_names)},
+            "time_stride": self._stride(),
+            "time": self.t[::self._stride()],
+            "states": {n: self.x[::self._stride(), i] for i, n in enumerate(self.state_names)},
+            "controls": {n: self.u[::self._stride(), i] for i, n in enumerate(self.control_names)},
             "discrete_model": {"A": self.A, "B": self.B, "G": self.G, "L": self.L},
         }
         d.update(self.extra)

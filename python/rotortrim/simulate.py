@@ -84,6 +84,11 @@ DIFFERENCES = ("central", "forward", "exact", "auto")
 _DIFFERENCE: contextvars.ContextVar[str] = contextvars.ContextVar("difference", default="central")
 
 
+def _bad_difference(difference) -> str:
+    return (f"difference must be 'central' or 'forward' (finite differences), 'exact' (the RK4 "
+            f"map's exact derivative) or 'auto' (exact when available), not {difference!r}")
+
+
 def accepts_difference(default: str = "auto"):
     """Give a function a keyword ``difference`` (default ``default``) that every Jacobian it
     computes through :func:`jacobian_full` uses: "auto" (exact when the model provides it, else
@@ -93,8 +98,7 @@ def accepts_difference(default: str = "auto"):
         @functools.wraps(fn)
         def inner(*args, difference=default, **kwargs):
             if difference not in DIFFERENCES:
-                raise InputError(f"difference must be one of "
-                                 f"{', '.join(map(repr, DIFFERENCES))}, not {difference!r}")
+                raise InputError(_bad_difference(difference))
             token = _DIFFERENCE.set(difference)
             try:
                 return fn(*args, **kwargs)
@@ -119,8 +123,7 @@ def has_exact_jacobian(model) -> bool:
 def resolve_difference(model, difference: str) -> str:
     """``"auto"`` → ``"exact"`` when the model provides it, else ``"central"``; others checked."""
     if difference not in DIFFERENCES:
-        raise InputError(f"difference must be one of {', '.join(map(repr, DIFFERENCES))}, "
-                         f"not {difference!r}")
+        raise InputError(_bad_difference(difference))
     if difference == "auto":
         return "exact" if has_exact_jacobian(model) else "central"
     if difference == "exact" and not has_exact_jacobian(model):

@@ -67,7 +67,8 @@ impl Floquet {
     }
 }
 
-/// ‖Φv − λv‖ for unit v.
+/// ‖Φv − λv‖ for unit v (the tests' check; [`repair_repeated`] computes all at once).
+#[cfg(test)]
 fn eig_residual(phi: MatRef<'_, f64>, lambda: c64, v: &Mat<c64>, col: usize) -> f64 {
     let n = phi.nrows();
     (0..n)
@@ -90,9 +91,13 @@ fn repair_repeated(phi: MatRef<'_, f64>, mult: &[c64], vecs: &mut Mat<c64>) -> R
     let n = phi.nrows();
     let scale = phi.norm_l2().max(1e-300);
     let tol = 1e-8 * scale;
+    // all the residuals ‖Φv_i − λ_i v_i‖ at once: one complex matrix product (BLAS-3)
+    let phic = Mat::<c64>::from_fn(n, n, |r, c| c64::new(phi[(r, c)], 0.0));
+    let pv = &phic * &*vecs;
+    let residuals: Vec<f64> = (0..n).map(|i| (0..n).map(|r| (pv[(r, i)] - mult[i] * vecs[(r, i)]).norm_sqr()).sum::<f64>().sqrt()).collect();
     let mut done = vec![false; n];
     for i in 0..n {
-        if done[i] || eig_residual(phi, mult[i], vecs, i) <= tol {
+        if done[i] || residuals[i] <= tol {
             continue;
         }
         let cluster: Vec<usize> = (0..n)

@@ -15,6 +15,7 @@
 //! `&[f64]` slices so that the RK4 step allocates nothing.
 #![warn(missing_docs)]
 
+pub mod cmodel;
 pub mod discrete;
 pub mod error;
 pub mod dual;

@@ -18,12 +18,14 @@
 //! unobservable mode on the unit circle. It needs no inverse of A and costs only LU solves and
 //! matrix products (BLAS-3). SDA is followed by Newton–Hewer refinement in correction form:
 //! with A_c = A − BG the correction ΔP solves the Stein equation A_cᵀΔPA_c − ΔP + Res(P) = 0
-//! (Smith's doubling), which drives the relative residual to a few ulps of ‖P‖.
+//! (Smith's doubling), which drives the relative residual to a few ulps of ‖P‖; it runs only when
+//! SDA's residual is above 1e-14, and the doubling's own decay of A_c^(2^k) stands in for an
+//! eigenvalue test of A_c (eigen-decompositions dominate the cost at n ≈ 1000).
 //! The solution is then checked: finite, symmetric, and ρ(A − BG) < 1; otherwise a
 //! [`Error::Riccati`] says why (an uncontrollable unstable mode by the PBH test, or no convergence).
 
 use crate::error::{Error, Result};
-use crate::linalg::{self, check, pbh_margin, spectral_radius, symmetrize};
+use crate::linalg::{self, check, pbh_margin, symmetrize};
 use faer::linalg::solvers::Solve;
 use faer::{c64, Mat, MatRef, Side};
 
@@ -78,9 +80,15 @@ fn validate(a: MatRef<'_, f64>, b: MatRef<'_, f64>, q: MatRef<'_, f64>, r: MatRe
     if r.llt(Side::Lower).is_err() {
         return Err(Error::invalid("R matrix", "is not positive definite"));
     }
-    let qmin = q.self_adjoint_eigenvalues(Side::Lower).map_err(|e| Error::Linalg(format!("{e:?}")))?;
-    if qmin.first().is_some_and(|&v| v < -1e-10 * q.norm_max().max(1.0)) {
-        return Err(Error::invalid("Q matrix", format!("is not positive semi-definite (eigenvalue {:.3e})", qmin[0])));
+    // Q ⪰ 0 (to 1e-10·max|Q|): a Cholesky factorization of Q + δI (n³/3 flops) succeeds; only when
+    // it fails are the eigenvalues computed, to name the offending one.
+    let delta = 1e-10 * q.norm_max().max(1.0);
+    let shifted = Mat::from_fn(q.nrows(), q.ncols(), |i, j| q[(i, j)] + if i == j { delta } else { 0.0 });
+    if shifted.llt(Side::Lower).is_err() {
+        let qmin = q.self_adjoint_eigenvalues(Side::Lower).map_err(|e| Error::Linalg(format!("{e:?}")))?;
+        if qmin.first().is_some_and(|&v| v < -delta) {
+            return Err(Error::invalid("Q matrix", format!("is not positive semi-definite (eigenvalue {:.3e})", qmin[0])));
+        }
     }
     Ok(())
 }
@@ -104,21 +112,31 @@ fn solve_spd(s: MatRef<'_, f64>, rhs: MatRef<'_, f64>, what: &str) -> Result<Mat
     }
 }
 
-/// Solve the Stein equation X = A_cᵀ X A_c + M by Smith's doubling (requires ρ(A_c) < 1).
-fn stein(ac: MatRef<'_, f64>, m: MatRef<'_, f64>) -> Mat<f64> {
+/// Solve the Stein equation X = A_cᵀ X A_c + M by Smith's doubling. `None` when the powers
+/// A_c^(2^k) do not decay, i.e. ρ(A_c) ≥ 1 (or too close to 1 for 60 doublings): the doubling
+/// doubles as the stability test, with no eigen-decomposition.
+fn stein(ac: MatRef<'_, f64>, m: MatRef<'_, f64>) -> Option<Mat<f64>> {
     let mut x = m.to_owned();
     let mut ak = ac.to_owned();
     for _ in 0..60 {
         let dx = ak.transpose() * &x * &ak;
         let small = dx.norm_l2() <= 1e-17 * x.norm_l2().max(1e-300);
         x += &dx;
+        if small {
+            symmetrize(&mut x);
+            return Some(x);
+        }
         ak = &ak * &ak;
-        if small || ak.norm_max() < 1e-300 {
-            break;
+        let size = ak.norm_max();
+        if !size.is_finite() || size > 1e100 {
+            return None;
+        }
+        if size < 1e-300 {
+            symmetrize(&mut x);
+            return Some(x);
         }
     }
-    symmetrize(&mut x);
-    x
+    None
 }
 
 /// The stabilizing solution P of the DARE, with its gain; see the module docs.
@@ -165,11 +183,14 @@ pub fn dare(a: MatRef<'_, f64>, b: MatRef<'_, f64>, q: MatRef<'_, f64>, r: MatRe
     let (mut res, mut g) = residual_and_gain(a, b, q, r, p.as_ref())?;
     let mut rel = res.norm_l2() / p.norm_l2().max(1.0);
     for _ in 0..opts.refine {
-        let ac = a - b * &g;
-        if spectral_radius(ac.as_ref())? >= 1.0 {
+        // SDA's answer is usually at round-off already; refine only when it is not
+        if rel <= 1e-14 {
             break;
         }
-        let dp = stein(ac.as_ref(), res.as_ref());
+        let ac = a - b * &g;
+        let Some(dp) = stein(ac.as_ref(), res.as_ref()) else {
+            break;
+        };
         let p_new = &p + &dp;
         let (res_new, g_new) = residual_and_gain(a, b, q, r, p_new.as_ref())?;
         let rel_new = res_new.norm_l2() / p_new.norm_l2().max(1.0);

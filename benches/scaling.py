@@ -1,0 +1,152 @@
+#!/usr/bin/env python3
+"""How the cost grows with the number of states: the `ring` model for n = 10 … 2000 (issue 6).
+
+For each n, in a fresh subprocess (so that its peak memory is its own): one Jacobian (exact, and
+central differences), the DARE of the auto-pilot's discrete model (n + 3 states, unit weights),
+and the whole auto-pilot trim ``rotortrim.trim(rotortrim.models.get("ring", n=n))`` broken down
+into its parts (Jacobian, gains, simulated periods, Floquet analysis), with the peak resident
+memory (resource.getrusage) and the peak of NumPy/Python allocations (tracemalloc).
+
+Writes benches/results/scaling.json, scaling.md and scaling.png (log–log, with the exponents
+p of cost ∝ n^p fitted over n ≥ 100). Usage:
+``python benches/scaling.py [--sizes 10 20 50 …] [--no-central-above N] [--out DIR]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+_BLAS_VARS = ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
+
+CHILD = r"""
+import json, resource, sys, time, tracemalloc
+import numpy as np
+import rotortrim
+from rotortrim.simulate import jacobian_full, discrete_model
+from rotortrim.floquet import floquet_of_monodromy
+
+n, central = int(sys.argv[1]), sys.argv[2] == "1"
+out = {"n": n}
+m = rotortrim.models.get("ring", n=n)
+x, th = np.zeros(n), np.zeros(3)
+
+def timed(fn):
+    t0 = time.perf_counter(); r = fn(); return time.perf_counter() - t0, r
+
+out["jacobian_exact_s"], jr = timed(lambda: jacobian_full(m, x, th, difference="exact"))
+if central:
+    out["jacobian_central_s"], jc = timed(lambda: jacobian_full(m, x, th, difference="central"))
+    out["exact_vs_central_maxdiff"] = float(np.max(np.abs(jc.J - jr.J)))
+A, B = discrete_model(jr.J, n)
+out["dare_s"], lqr = timed(lambda: rotortrim.dlqr(A, B))
+out["dare_residual"] = float(lqr.residual)
+out["period_s"], _ = timed(lambda: rotortrim.period_map(m, x, th))
+phi = jr.J[:n, :n] + np.eye(n)
+out["floquet_eig_s"], _ = timed(lambda: floquet_of_monodromy(phi, m.period, m.state_names))
+tracemalloc.start()
+out["trim_s"], r = timed(lambda: rotortrim.trim(m))
+out["tracemalloc_peak_mb"] = tracemalloc.get_traced_memory()[1] / 2**20
+tracemalloc.stop()
+out["trim_floquet_false_s"], r2 = timed(lambda: rotortrim.trim(m, floquet=False))
+out["converged"] = bool(r.converged)
+out["periods"] = int(r.iterations)
+out["spectral_radius"] = float(r.floquet.spectral_radius)
+out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(json.dumps(out))
+"""
+
+
+def run_one(n, central):
+    env = {k: v for k, v in os.environ.items() if k not in _BLAS_VARS}
+    p = subprocess.run([sys.executable, "-c", CHILD, str(n), "1" if central else "0"],
+                       capture_output=True, text=True, env=env)
+    if p.returncode != 0:
+        raise RuntimeError(f"n = {n}: {p.stderr[-2000:]}")
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def fit(ns, ts, nmin=100):
+    import numpy as np
+
+    pts = [(n, t) for n, t in zip(ns, ts) if n >= nmin and t is not None and t > 0]
+    if len(pts) < 2:
+        return None
+    x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
+    return float(np.polyfit(x, y, 1)[0])
+
+
+SERIES = [("jacobian_exact_s", "Jacobian, exact (2 threads)"),
+          ("jacobian_central_s", "Jacobian, central FD (2 threads)"),
+          ("dare_s", "DARE (n + 3 states)"),
+          ("floquet_eig_s", "Floquet (eigen-decomposition)"),
+          ("trim_s", "whole trim (auto-pilot + Floquet)"),
+          ("period_s", "one period (RK4)")]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="*", default=[10, 20, 50, 100, 200, 500, 1000, 2000])
+    ap.add_argument("--no-central-above", type=int, default=2000,
+                    help="skip the central-difference Jacobian above this n")
+    ap.add_argument("--out", default=str(ROOT / "benches" / "results"))
+    args = ap.parse_args(argv)
+    rows = []
+    for n in args.sizes:
+        print(f"... n = {n}", file=sys.stderr, flush=True)
+        rows.append(run_one(n, n <= args.no_central_above))
+        print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
+    ns = [r["n"] for r in rows]
+    exps = {key: fit(ns, [r.get(key) for r in rows]) for key, _ in SERIES}
+    outdir = Path(args.out)
+    outdir.mkdir(parents=True, exist_ok=True)
+    (outdir / "scaling.json").write_text(json.dumps({"rows": rows, "exponents": exps}, indent=2))
+
+    def f(t):
+        return "—" if t is None else (f"{t * 1e3:.1f} ms" if t < 1 else f"{t:.2f} s")
+
+    md = ["| n | Jacobian exact | Jacobian central | DARE | Floquet eig | one period | "
+          "whole trim | periods | peak RSS | tracemalloc peak |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        md.append(f"| {r['n']} | {f(r['jacobian_exact_s'])} | {f(r.get('jacobian_central_s'))} | "
+                  f"{f(r['dare_s'])} | {f(r['floquet_eig_s'])} | {f(r['period_s'])} | "
+                  f"{f(r['trim_s'])} {'' if r['converged'] else '(NOT converged)'} | "
+                  f"{r['periods']} | {r['peak_rss_mb']:.0f} MB | {r['tracemalloc_peak_mb']:.0f} MB |")
+    md.append("")
+    md.append("Fitted exponents p (cost ∝ n^p, n ≥ 100): " + ", ".join(
+        f"{label} {exps[key]:.2f}" for key, label in SERIES if exps[key] is not None) + ".")
+    text = "\n".join(md) + "\n"
+    (outdir / "scaling.md").write_text(text)
+    print(text)
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(7, 5))
+        for key, label in SERIES:
+            pts = [(r["n"], r[key]) for r in rows if r.get(key)]
+            if not pts:
+                continue
+            p = exps[key]
+            ax.loglog(*zip(*pts), "o-", label=f"{label}" + (f"  (n^{p:.2f})" if p else ""))
+        ax.set_xlabel("states n")
+        ax.set_ylabel("seconds")
+        ax.set_title("ring model: cost against the number of states (2 cores)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(outdir / "scaling.png", dpi=110)
+    except ImportError:
+        print("matplotlib not installed: no plot", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()

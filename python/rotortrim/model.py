@@ -57,6 +57,23 @@ class Model:
         """Names of the components of Z = [Δx; e]: the states, then the constraints."""
         return self.state_names + self.constraint_names
 
+    # your own equations ---------------------------------------------------------------------
+    @staticmethod
+    def from_python(rhs, **options) -> Model:
+        """A model on Python functions ``rhs(t, x, theta)`` (and ``constraints``), plain or
+        ``vectorized``; see :func:`rotortrim.user_model.from_python` for the options."""
+        from .user_model import from_python
+
+        return from_python(rhs, **options)
+
+    @staticmethod
+    def from_numba(rhs, **options) -> Model:
+        """A model on numba ``@cfunc``\\ s ``int32(float64, float64*, float64*, float64*)``
+        called natively; see :func:`rotortrim.user_model.from_numba` for the options."""
+        from .user_model import from_numba
+
+        return from_numba(rhs, **options)
+
     # evaluation -------------------------------------------------------------------------------
     def rhs(self, t: float, x, theta) -> np.ndarray:
         """f(x, t, Θ)."""

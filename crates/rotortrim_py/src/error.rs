@@ -19,7 +19,8 @@ impl std::fmt::Display for PyCallbackError {
 }
 impl std::error::Error for PyCallbackError {}
 
-fn raise(py: Python<'_>, class: &str, msg: String) -> PyErr {
+/// An instance of the exception class `class` of `rotortrim.errors`.
+pub(crate) fn raise(py: Python<'_>, class: &str, msg: String) -> PyErr {
     let made = py
         .import("rotortrim.errors")
         .and_then(|m| m.getattr(class))
@@ -42,13 +43,14 @@ pub fn to_pyerr(e: Error) -> PyErr {
             Error::Riccati(_) => raise(py, "RiccatiError", msg),
             Error::Linalg(_) => raise(py, "LinearAlgebraError", msg),
             Error::Interrupted => PyKeyboardInterrupt::new_err("interrupted"),
-            Error::Model { source, model, t, .. } => match source.downcast::<PyCallbackError>() {
+            Error::Model { source, model, t, period } => match source.downcast::<PyCallbackError>() {
                 Ok(cb) => {
                     let err = cb.0;
-                    let _ = err.value(py).call_method1("add_note", (format!("raised by model '{model}' at t = {t}"),));
+                    let note = format!("raised by model '{model}' in period {period} of the call at t = {t}");
+                    let _ = err.value(py).call_method1("add_note", (note,));
                     err
                 }
-                Err(other) => raise(py, "SimulationDiverged", format!("model '{model}' failed at t = {t}: {other}")),
+                Err(other) => raise(py, "SimulationDiverged", format!("model '{model}' failed in period {period} of the call at t = {t}: {other}")),
             },
             _ => raise(py, "RotortrimError", msg),
         }
@@ -78,7 +80,10 @@ where
         std::thread::scope(|s| {
             let (tx, rx) = mpsc::channel();
             s.spawn(move || {
-                let r = catch_unwind(AssertUnwindSafe(|| f(Some(flag))));
+                // The worker keeps one Python thread state for its lifetime (the GIL released at
+                // once), so that a user's Python model reacquires the GIL cheaply on each call
+                // instead of creating and destroying a thread state every time.
+                let r = Python::attach(|py| py.detach(|| catch_unwind(AssertUnwindSafe(|| f(Some(flag))))));
                 let _ = tx.send(r);
             });
             let mut interrupted = None;

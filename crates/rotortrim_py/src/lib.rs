@@ -4,6 +4,7 @@
 mod convert;
 mod error;
 mod pymodel;
+mod user_model;
 
 use convert::{c_array, from_array1, mat_to_py, to_mat};
 use error::{run, to_pyerr};
@@ -200,5 +201,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(place_poles, m)?)?;
     m.add_function(wrap_pyfunction!(floquet, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
+    m.add_function(wrap_pyfunction!(user_model::python_model, m)?)?;
+    m.add_function(wrap_pyfunction!(user_model::cfunc_model, m)?)?;
     Ok(())
 }

@@ -7,12 +7,28 @@ import numpy as np
 from .errors import DimensionError, InputError
 
 
-def vector(value, n: int, what: str) -> np.ndarray:
-    """A finite float vector of length ``n``."""
+def as_float(value, what: str) -> np.ndarray:
+    """``value`` as a float array; strings, complex numbers and ragged lists are rejected
+    (NumPy would parse the strings and drop the imaginary parts)."""
+    if isinstance(value, (str, bytes)):
+        raise InputError(f"{what} must be numeric; found the string {value!r}")
     try:
-        arr = np.asarray(value, dtype=float)
+        arr = np.asarray(value)
     except (TypeError, ValueError) as exc:
         raise InputError(f"{what} must be numeric: {exc}") from None
+    if arr.dtype.kind == "c":
+        raise InputError(f"{what} must be real; found complex values")
+    if arr.dtype.kind not in "biufO":
+        raise InputError(f"{what} must be numeric; found dtype {arr.dtype}")
+    try:
+        return arr.astype(float, copy=False)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{what} must be numeric: {exc}") from None
+
+
+def vector(value, n: int, what: str) -> np.ndarray:
+    """A finite float vector of length ``n``."""
+    arr = as_float(value, what)
     if arr.ndim == 0 and n == 1:
         arr = arr.reshape(1)
     if arr.shape != (n,):
@@ -26,10 +42,7 @@ def vector(value, n: int, what: str) -> np.ndarray:
 
 def matrix(value, shape: tuple[int, int], what: str) -> np.ndarray:
     """A finite float matrix of the given shape."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{what} must be numeric: {exc}") from None
+    arr = as_float(value, what)
     if arr.shape != tuple(shape):
         raise DimensionError(
             f"incompatible dimensions of {what}; expected {tuple(shape)} but found {arr.shape}"
@@ -41,10 +54,7 @@ def matrix(value, shape: tuple[int, int], what: str) -> np.ndarray:
 
 def any_matrix(value, what: str) -> np.ndarray:
     """A finite 2-D float matrix of any shape."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{what} must be numeric: {exc}") from None
+    arr = as_float(value, what)
     if arr.ndim != 2:
         raise DimensionError(f"{what} must be 2-D; found shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -59,14 +69,17 @@ def weight(value, n: int, what: str, *, definite: bool) -> np.ndarray:
     """
     if value is None:
         return np.eye(n)
-    arr = np.asarray(value, dtype=float)
+    arr = as_float(value, f"{what} matrix")
     if arr.ndim == 0:
         arr = float(arr) * np.eye(n)
     elif arr.ndim == 1 and arr.shape == (n,):
         arr = np.diag(arr)
     arr = matrix(arr, (n, n), f"{what} matrix")
-    if not np.allclose(arr, arr.T, rtol=1e-10, atol=1e-12 * max(1.0, np.abs(arr).max())):
+    if not np.allclose(arr, arr.T, rtol=1e-10,
+                       atol=1e-12 * max(1.0, np.abs(arr).max(initial=0.0))):
         raise InputError(f"invalid value for {what} matrix: it is not symmetric")
+    if n == 0:
+        return arr
     eig = np.linalg.eigvalsh(arr)
     scale = max(1.0, np.abs(arr).max())
     if definite and eig.min() <= 1e-14 * scale:

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
-from ._validate import vector
+from ._validate import any_matrix, matrix, positive_float, vector
 from .errors import TrimNotConverged
 from .model import Model, as_model
 from .simulate import accepts_difference, jacobian_full
@@ -127,8 +127,10 @@ class FloquetResult:
 
 def floquet_of_monodromy(phi, interval: float, state_names=None) -> FloquetResult:
     """Decompose a monodromy matrix Φ sampled over ``interval``."""
-    phi = np.ascontiguousarray(np.asarray(phi, dtype=float))
-    mult, vecs, expo = _core.floquet(phi, float(interval))
+    phi = any_matrix(phi, "monodromy matrix")
+    phi = matrix(phi, (phi.shape[0], phi.shape[0]), "monodromy matrix")
+    interval = positive_float(interval, "interval")
+    mult, vecs, expo = _core.floquet(phi, interval)
     names = list(state_names) if state_names is not None else [f"x{i}" for i in range(len(mult))]
     res = FloquetResult(mult, expo, vecs, phi, float(interval), names)
     res.labels = [max(p, key=p.get) if p else "" for p in res.participation()]

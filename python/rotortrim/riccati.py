@@ -10,11 +10,22 @@ from . import _core
 from ._validate import any_matrix, matrix, weight
 
 
-def _ab(A, B):
-    A = any_matrix(A, "A matrix")
+def _square(A, what="A matrix"):
+    A = any_matrix(A, what)
     n = A.shape[0]
     if A.shape != (n, n):
-        raise _dim("A matrix", (n, n), A.shape)
+        raise _dim(what, (n, n), A.shape)
+    if n == 0:
+        from .errors import DimensionError
+
+        raise DimensionError(f"incompatible dimensions of {what}; expected (n, n) with n ≥ 1 "
+                             f"but found {A.shape}")
+    return A
+
+
+def _ab(A, B):
+    A = _square(A)
+    n = A.shape[0]
     B = any_matrix(B, "B matrix")
     if B.shape[0] != n:
         raise _dim("B matrix", (n, B.shape[1]), B.shape)
@@ -98,7 +109,7 @@ def observer_gain(A, C, Q=None, R=None) -> ObserverGain:
 
     The estimation error of the current estimator obeys E_k = (A − LCA) E_{k−1}.
     Raises :class:`RiccatiError` when (A, CA) is not detectable."""
-    A = any_matrix(A, "A matrix")
+    A = _square(A)
     n = A.shape[0]
     C = any_matrix(C, "C matrix")
     p = C.shape[0]

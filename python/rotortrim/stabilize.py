@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._validate import positive_float, positive_int, vector
-from .errors import InputError
+from .errors import InputError, noting
 from .floquet import time_unit
 from .model import as_model
 from .observer import Estimator, measurement_matrix
@@ -205,8 +205,11 @@ def stabilize(model, *, measure=None, x0=None, periods=None, control=True, contr
     u = np.zeros(m) if controls0 is None else vector(controls0, m, "controls0")
     sampling = dict(steps_per_period=steps_per_period, samples_per_period=samples_per_period)
     tau = model.period / samples_per_period
+    if observer not in ("current", "paper"):
+        raise InputError(f"observer must be 'current' or 'paper', not {observer!r}")
     Qd, Rd, _, _ = design_weights(model, Q, R, state_scale, control_scale)
-    jr = jacobian_full(model, x, u, **sampling)
+    with noting(f"while computing the Jacobian of '{model.name}' at x0"):
+        jr = jacobian_full(model, x, u, **sampling)
     A = jr.J[:n, :n] + np.eye(n)
     B = jr.J[:n, n:]
     G = L = None
@@ -228,7 +231,8 @@ def stabilize(model, *, measure=None, x0=None, periods=None, control=True, contr
     ts, xs, us, per, hist = [], [], [], [], []
     du = np.zeros(m)
     for k in range(periods):
-        tr = trajectory(model, x, u, **sampling)
+        with noting(f"in period {k + 1} of the stabilization of '{model.name}'"):
+            tr = trajectory(model, x, u, **sampling)
         start = 0 if k == 0 else 1
         ts.append(tr.t[start:] + k * tau)
         xs.append(tr.x[start:])

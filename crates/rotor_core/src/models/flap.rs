@@ -57,7 +57,20 @@ impl Flap {
             Some(l) => l,
             None => momentum_inflow(ct, mu, 0.0)?,
         };
-        let beta0 = p.get("beta0_target").unwrap_or((gamma / pp) * (3.0 * ct / (4.0 * p.value("sigma") * p.value("a")) + lam / 48.0));
+        let beta0 = match p.get("beta0_target") {
+            Some(b) => b,
+            None => {
+                // No aerodynamics (γ = 0): no lift, no coning, whatever P.
+                let b = if gamma == 0.0 { 0.0 } else { (gamma / pp) * (3.0 * ct / (4.0 * p.value("sigma") * p.value("a")) + lam / 48.0) };
+                if !(b.is_finite() && (-1.0..=1.0).contains(&b)) {
+                    return Err(crate::Error::invalid(
+                        "parameter 'beta0_target' of model 'flap'",
+                        format!("its default (γ/P)(3CT/(4σa) + λ/48) = {b} with P = {pp} is not in [-1, 1]: give beta0_target"),
+                    ));
+                }
+                b
+            }
+        };
         let targets = [beta0, p.value("beta1c_target"), p.value("beta1s_target")];
         let mut params: Vec<(String, f64)> = SPECS.iter().map(|s| (s.name.to_string(), p.get(s.name).unwrap_or(f64::NAN))).collect();
         for (name, v) in params.iter_mut() {

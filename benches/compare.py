@@ -82,8 +82,22 @@ def load_derivation():
     return mod
 
 
+_PEERS: dict = {}
+
+
 def peer_functions(model):
     """(accel(s, c, x6, th3) -> 3 accelerations, njit RK4 period, numpy rhs for solve_ivp)."""
+    key = tuple(sorted(model.parameters.items()))
+    if key not in _PEERS:
+        _PEERS[key] = _peer_functions(model)
+    return _PEERS[key]
+
+
+def _peer_functions(model):
+    """The SymPy accelerations, lambdified twice: with the parameters as run-time arguments (the
+    same expressions and work as the Rust model, the headline peer) and with the parameters
+    folded into constants by SymPy (specialized: fewer operations). Returns a dict with, for each
+    kind ("args", "folded"), the numba RK4 period and the rhs for solve_ivp."""
     import numba
     import sympy as sp
 
@@ -91,17 +105,24 @@ def peer_functions(model):
     s, c = sp.Symbol("s"), sp.Symbol("c")
     acc = [sp.expand(e.xreplace(d._TRIG)) for e in d.accelerations()]
     params = model.parameters
-    values = {sym: params[{"p": "P"}.get(name, name)]
-              for sym, name in zip(d.PARAMS, d._PARAM_RUST)}
     names = {"p": "P", "j_zeta": "J_zeta", "j_theta": "J_theta"}
-    values = {sym: params[names.get(name, name)] for sym, name in zip(d.PARAMS, d._PARAM_RUST)}
-    acc_num = [e.xreplace(values) for e in acc]
-    args = (s, c, *d.STATES, *d.CONTROLS)
-    accel = sp.lambdify(args, tuple(acc_num), "math", cse=True)
-    accel_jit = numba.njit(cache=False, fastmath=False)(accel)
+    pvals = np.array([params[names.get(name, name)] for name in d._PARAM_RUST])
+    values = dict(zip(d.PARAMS, pvals))
+    out = {}
+    for kind in ("args", "folded"):
+        exprs = tuple(acc) if kind == "args" else tuple(e.xreplace(values) for e in acc)
+        # the folded expressions take (and ignore) the parameters, so both have one signature
+        accel = sp.lambdify((s, c, *d.STATES, *d.CONTROLS, *d.PARAMS), exprs, "math", cse=True)
+        out[kind] = (_make_rk4(numba.njit(accel)), _make_rhs(accel), accel)
+    out["params"] = pvals
+    return out
+
+
+def _make_rk4(accel_jit):
+    import numba
 
     @numba.njit(cache=False)
-    def rk4_period(x0, th, steps):
+    def rk4_period(x0, th, p, steps):
         h = 2.0 * math.pi / steps
         x = x0.copy()
         q = np.zeros(3)
@@ -121,7 +142,8 @@ def peer_functions(model):
                         st[r] = x[r] + a * k[j - 1, r]
                 sn, cs = math.sin(tt), math.cos(tt)
                 bdd, zdd, tdd = accel_jit(sn, cs, st[0], st[1], st[2], st[3], st[4], st[5],
-                                          th[0], th[1], th[2])
+                                          th[0], th[1], th[2], p[0], p[1], p[2], p[3], p[4],
+                                          p[5], p[6], p[7], p[8], p[9], p[10])
                 k[j, 0], k[j, 1], k[j, 2] = st[1], bdd, st[3]
                 k[j, 3], k[j, 4], k[j, 5] = zdd, st[5], tdd
                 kg[j, 0], kg[j, 1], kg[j, 2] = st[0], 2.0 * st[0] * cs, 2.0 * st[0] * sn
@@ -131,21 +153,25 @@ def peer_functions(model):
                 q[r] += h / 6.0 * (kg[0, r] + 2.0 * (kg[1, r] + kg[2, r]) + kg[3, r])
         return x, q / (2.0 * math.pi)
 
-    def rhs_aug(t, y, th):
+    return rk4_period
+
+
+def _make_rhs(accel):
+    def rhs_aug(t, y, th, p):
         """x' = f and the three constraint integrands as extra states (for solve_ivp)."""
         sn, cs = math.sin(t), math.cos(t)
-        bdd, zdd, tdd = accel(sn, cs, *y[:6], *th)
+        bdd, zdd, tdd = accel(sn, cs, *y[:6], *th, *p)
         return np.array([y[1], bdd, y[3], zdd, y[5], tdd, y[0], 2 * y[0] * cs, 2 * y[0] * sn])
 
-    return accel, rk4_period, rhs_aug
+    return rhs_aug
 
 
-def solve_ivp_period(rhs_aug, x0, th, rtol, atol):
+def solve_ivp_period(rhs_aug, x0, th, rtol, atol, p):
     from scipy.integrate import solve_ivp
 
     y0 = np.concatenate([x0, np.zeros(3)])
     sol = solve_ivp(rhs_aug, (0.0, 2 * math.pi), y0, method="DOP853", rtol=rtol, atol=atol,
-                    args=(th,))
+                    args=(th, p))
     return sol.y[:6, -1], sol.y[6:, -1] / (2 * math.pi), sol.nfev
 
 
@@ -162,42 +188,54 @@ def row_period(out, quick):
     m = rotortrim.models.get("flap-lag-torsion")
     x0 = np.array([0.025, 0.01, 0.015, 0.009, 0.06, 0.07])
     th = np.array([0.04, -0.026, 0.01])
-    accel, rk4_period, rhs_aug = peer_functions(m)
+    peers = peer_functions(m)
+    p = peers["params"]
     steps = m.default_steps_per_period
     x_rt, g_rt = rotortrim.period_map(m, x0, th)
-    x_nb, g_nb = rk4_period(x0, th, steps)
-    same = float(np.max(np.abs(x_rt - x_nb)))
-    # reference: DOP853 at its tightest
-    x_ref, _, _ = solve_ivp_period(rhs_aug, x0, th, 1e-13, 1e-15)
+    rhs_ref = peers["args"][1]
+    x_ref, _, _ = solve_ivp_period(rhs_ref, x0, th, 1e-13, 1e-15, p)
     err_rk4 = float(np.max(np.abs(x_rt - x_ref)))
-    chosen = None
-    for rtol in [1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 1e-9, 1e-10]:
-        xs, _, nfev = solve_ivp_period(rhs_aug, x0, th, rtol, rtol * 1e-2)
-        err = float(np.max(np.abs(xs - x_ref)))
-        if err <= err_rk4:
-            chosen = (rtol, err, nfev)
-            break
     t_rt = best_time(lambda: rotortrim.period_map(m, x0, th))
-    t_nb = best_time(lambda: rk4_period(x0, th, steps))
-    rtol, err_ivp, nfev = chosen
-    t_ivp = best_time(lambda: solve_ivp_period(rhs_aug, x0, th, rtol, rtol * 1e-2),
-                      min_total=1.0 if not quick else 0.3, repeats=3)
     t_crit = criterion_estimate("period/flap-lag-torsion")
-    out["period"] = dict(steps=steps, rotortrim_s=t_rt, numba_s=t_nb, solve_ivp_s=t_ivp,
-                         criterion_rust_s=t_crit, rk4_error=err_rk4, rotortrim_vs_numba_x=same,
-                         solve_ivp_rtol=rtol, solve_ivp_error=err_ivp, solve_ivp_nfev=nfev,
+    res = {"steps": steps, "rotortrim_s": t_rt, "criterion_rust_s": t_crit, "rk4_error": err_rk4}
+    rows = [(f"1. one period of flap-lag-torsion ({steps} RK4 steps, x(T) error {err_rk4:.1e})",
+             "", "", "", "")]
+    for kind, label in (("args", "same expressions, parameters as arguments"),
+                        ("folded", "parameters folded into constants by SymPy")):
+        rk4, rhs_aug, _ = peers[kind]
+        x_nb, _ = rk4(x0, th, p, steps)
+        t_nb = best_time(lambda rk4=rk4: rk4(x0, th, p, steps))
+        chosen = None
+        for rtol in [1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 1e-8, 1e-9, 1e-10]:
+            xs, _, nfev = solve_ivp_period(rhs_aug, x0, th, rtol, rtol * 1e-2, p)
+            err = float(np.max(np.abs(xs - x_ref)))
+            if err <= err_rk4:
+                chosen = (rtol, err, nfev)
+                break
+        rtol, err_ivp, nfev = chosen
+        t_ivp = best_time(lambda rhs_aug=rhs_aug: solve_ivp_period(rhs_aug, x0, th, rtol,
+                                                                 rtol * 1e-2, p),
+                          min_total=1.0 if not quick else 0.3, repeats=3)
+        res[kind] = dict(numba_s=t_nb, solve_ivp_s=t_ivp, solve_ivp_rtol=rtol,
+                         solve_ivp_error=err_ivp, solve_ivp_nfev=nfev,
+                         numba_vs_rotortrim_x=float(np.max(np.abs(x_rt - x_nb))),
                          ratio_vs_numba=t_rt / t_nb, speedup_vs_solve_ivp=t_ivp / t_rt)
-    return [
-        ("1. one period of flap-lag-torsion (512 RK4 steps, x(T) error "
-         f"{err_rk4:.1e})", "", "", "", ""),
-        ("  rotortrim.period_map (Python call) vs numba @njit RK4", fmt_t(t_rt), fmt_t(t_nb),
-         f"{t_rt / t_nb:.2f}× numba's time", "≤ 1.3×: " + ("met" if t_rt / t_nb <= 1.3 else "NOT met")),
-        ("  pure-Rust criterion figure vs numba", fmt_t(t_crit), fmt_t(t_nb),
-         "—" if t_crit is None else f"{t_crit / t_nb:.2f}× numba's time", ""),
-        (f"  rotortrim vs solve_ivp DOP853 (rtol {rtol:g}, error {err_ivp:.1e}, {nfev} f-evals)",
-         fmt_t(t_rt), fmt_t(t_ivp), f"{t_ivp / t_rt:.0f}× faster",
-         "≥ 100×: " + ("met" if t_ivp / t_rt >= 100 else "NOT met")),
-    ]
+        head = kind == "args"
+        rows.append((f"  rotortrim.period_map (Python call) vs numba @njit RK4 ({label})",
+                     fmt_t(t_rt), fmt_t(t_nb), f"{t_rt / t_nb:.2f}× numba's time",
+                     ("≤ 1.3×: " + ("met" if t_rt / t_nb <= 1.3 else "NOT met")) if head else
+                     "(specialized peer)"))
+        if head:
+            rows.append(("  pure-Rust criterion figure vs numba (same expressions)",
+                         fmt_t(t_crit), fmt_t(t_nb),
+                         "—" if t_crit is None else f"{t_crit / t_nb:.2f}× numba's time", ""))
+        rows.append((f"  rotortrim vs solve_ivp DOP853 ({label}; rtol {rtol:g}, error "
+                     f"{err_ivp:.1e}, {nfev} f-evals)", fmt_t(t_rt), fmt_t(t_ivp),
+                     f"{t_ivp / t_rt:.0f}× faster",
+                     ("≥ 100×: " + ("met" if t_ivp / t_rt >= 100 else "NOT met")) if head else
+                     "(specialized peer)"))
+    out["period"] = res
+    return rows
 
 
 def row_threads(out, quick):
@@ -268,7 +306,7 @@ def row_dare(out, quick):
     return rows
 
 
-def user_newton_scipy(m, rhs_aug, tol):
+def user_newton_scipy(m, rhs_aug, p):
     """Newton shooting as a user would write it: solve_ivp (DOP853) + scipy.optimize.root."""
     from scipy.optimize import root
 
@@ -276,7 +314,7 @@ def user_newton_scipy(m, rhs_aug, tol):
     d = m.targets
 
     def F(v):
-        xT, g, _ = solve_ivp_period(rhs_aug, v[:n], v[n:], 1e-10, 1e-12)
+        xT, g, _ = solve_ivp_period(rhs_aug, v[:n], v[n:], 1e-10, 1e-12, p)
         return np.concatenate([xT - v[:n], g - d])
 
     sol = root(F, np.zeros(n + mm), method="hybr", tol=1e-10)
@@ -285,7 +323,8 @@ def user_newton_scipy(m, rhs_aug, tol):
 
 def row_trim(out, quick):
     m = rotortrim.models.get("flap-lag-torsion")
-    _, _, rhs_aug = peer_functions(m)
+    peers = peer_functions(m)
+    rhs_aug, p = peers["args"][1], peers["params"]
     tol = 1e-6
     rows = [("4. trim of the paper's case 1 (flap-lag-torsion defaults, all measured, tol 1e-6)",
              "", "", "", "")]
@@ -299,7 +338,7 @@ def row_trim(out, quick):
                       min_total=0.5, repeats=3)
         results[label] = (t, r)
     t0 = time.perf_counter()
-    sol, resid = user_newton_scipy(m, rhs_aug, tol)
+    sol, resid = user_newton_scipy(m, rhs_aug, p)
     t_sp = time.perf_counter() - t0
     ref = results["auto-pilot (exact Jacobian)"][1]
     out["trim"] = dict(scipy_root_s=t_sp, scipy_nfev=int(sol.nfev), scipy_residual=resid,

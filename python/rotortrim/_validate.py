@@ -75,13 +75,15 @@ def weight(value, n: int, what: str, *, definite: bool) -> np.ndarray:
     elif arr.ndim == 1 and arr.shape == (n,):
         arr = np.diag(arr)
     arr = matrix(arr, (n, n), f"{what} matrix")
-    if not np.allclose(arr, arr.T, rtol=1e-10,
-                       atol=1e-12 * max(1.0, np.abs(arr).max(initial=0.0))):
-        raise InputError(f"invalid value for {what} matrix: it is not symmetric")
     if n == 0:
         return arr
-    eig = np.linalg.eigvalsh(arr)
-    scale = max(1.0, np.abs(arr).max())
+    scale = max(1.0, float(np.abs(arr).max()))
+    # the same test as np.allclose(arr, arr.T, rtol=1e-10, atol=1e-12·scale), without its cost
+    if np.any(np.abs(arr - arr.T) > 1e-12 * scale + 1e-10 * np.abs(arr.T)):
+        raise InputError(f"invalid value for {what} matrix: it is not symmetric")
+    diag = np.diagonal(arr)
+    # a diagonal weight (the usual case) has its eigenvalues on the diagonal
+    eig = diag if np.count_nonzero(arr) == np.count_nonzero(diag) else np.linalg.eigvalsh(arr)
     if definite and eig.min() <= 1e-14 * scale:
         raise InputError(
             f"invalid value for {what} matrix: it is not positive definite "

@@ -178,30 +178,20 @@ pub fn rk4_interval(
         let t = s as f64 * h;
         let th = t + 0.5 * h;
         let t1 = t + h;
-        model.rhs(t, x, theta, k1).map_err(|e| model_err(model, t, e))?;
-        if has_g {
-            model.constraints(t, x, theta, g1).map_err(|e| model_err(model, t, e))?;
-        }
+        model.rhs_and_constraints(t, x, theta, k1, g1).map_err(|e| model_err(model, t, e))?;
         for i in 0..n {
             stage[i] = x[i] + 0.5 * h * k1[i];
         }
-        model.rhs(th, stage, theta, k2).map_err(|e| model_err(model, th, e))?;
-        if has_g {
-            model.constraints(th, stage, theta, g2).map_err(|e| model_err(model, th, e))?;
-        }
+        model.rhs_and_constraints(th, stage, theta, k2, g2).map_err(|e| model_err(model, th, e))?;
         for i in 0..n {
             stage[i] = x[i] + 0.5 * h * k2[i];
         }
-        model.rhs(th, stage, theta, k3).map_err(|e| model_err(model, th, e))?;
-        if has_g {
-            model.constraints(th, stage, theta, g3).map_err(|e| model_err(model, th, e))?;
-        }
+        model.rhs_and_constraints(th, stage, theta, k3, g3).map_err(|e| model_err(model, th, e))?;
         for i in 0..n {
             stage[i] = x[i] + h * k3[i];
         }
-        model.rhs(t1, stage, theta, k4).map_err(|e| model_err(model, t1, e))?;
+        model.rhs_and_constraints(t1, stage, theta, k4, g4).map_err(|e| model_err(model, t1, e))?;
         if has_g {
-            model.constraints(t1, stage, theta, g4).map_err(|e| model_err(model, t1, e))?;
             for i in 0..q.len() {
                 q[i] += h / 6.0 * (g1[i] + 2.0 * (g2[i] + g3[i]) + g4[i]);
             }

@@ -40,6 +40,16 @@ pub trait Model: Send + Sync {
     fn constraints(&self, _t: f64, _x: &[f64], _theta: &[f64], _g: &mut [f64]) -> std::result::Result<(), ModelError> {
         Ok(())
     }
+    /// [`Model::rhs`] and [`Model::constraints`] at the same point in one call (`g` empty when
+    /// there are no constraints), which the RK4 stages use; a model may fuse them to share work
+    /// (e.g. sin ψ and cos ψ). The default calls the two.
+    fn rhs_and_constraints(&self, t: f64, x: &[f64], theta: &[f64], dx: &mut [f64], g: &mut [f64]) -> std::result::Result<(), ModelError> {
+        self.rhs(t, x, theta, dx)?;
+        if !g.is_empty() {
+            self.constraints(t, x, theta, g)?;
+        }
+        Ok(())
+    }
     /// The desired constraint values d.
     fn targets(&self) -> Vec<f64> {
         vec![0.0; self.n_constraints()]

@@ -112,3 +112,18 @@ where
         (Err(p), None) => Err(Python::attach(|py| raise(py, "RotortrimError", format!("internal error (a bug in rotortrim, please report it): {}", panic_message(p))))),
     }
 }
+
+/// [`run`] for short native work (a period of a built-in model, a small DARE): on the calling
+/// thread with the GIL released, without the watcher thread (spawning it costs ~50 µs, more than
+/// the work); Ctrl-C is then seen when the call returns. Panics still become exceptions.
+pub fn run_inline<T, F>(py: Python<'_>, f: F) -> PyResult<T>
+where
+    T: Send,
+    F: FnOnce(Option<Arc<AtomicBool>>) -> rotor_core::Result<T> + Send,
+{
+    match py.detach(move || catch_unwind(AssertUnwindSafe(|| f(None)))) {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(e)) => Err(to_pyerr(e)),
+        Err(p) => Err(raise(py, "RotortrimError", format!("internal error (a bug in rotortrim, please report it): {}", panic_message(p)))),
+    }
+}

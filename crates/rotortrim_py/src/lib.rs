@@ -7,7 +7,7 @@ mod pymodel;
 mod user_model;
 
 use convert::{c_array, from_array1, mat_to_py, to_mat};
-use error::{run, to_pyerr};
+use error::{run, run_inline, to_pyerr};
 use numpy::{Complex64, IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pymodel::PyModel;
@@ -63,11 +63,18 @@ fn period_map<'py>(
 ) -> PyResult<(Arr1<'py>, Arr1<'py>)> {
     let (x0, th) = (from_array1(&x0), from_array1(&theta));
     let m = model.inner.clone();
-    let s = run(py, move |cancel| {
+    let work = move |cancel| {
         let mut o = map_options(steps_per_period, samples_per_period);
         o.cancel = cancel;
         integrate::period_map(m.as_ref(), &x0, &th, &o)
-    })?;
+    };
+    // a built-in (native, tangent-providing) model's period of < ~1e5 state-steps takes < ~10 ms
+    let inner = &model.inner;
+    let s = if inner.has_tangent() && steps_per_period.unwrap_or(inner.default_steps_per_period()) * inner.n_states() <= 100_000 {
+        run_inline(py, work)?
+    } else {
+        run(py, work)?
+    };
     Ok((s.x.into_pyarray(py), s.g.into_pyarray(py)))
 }
 
@@ -146,7 +153,9 @@ fn dare<'py>(
     r: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<(Arr2<'py>, Arr2<'py>, CArr1<'py>, f64, usize)> {
     let (a, b, q, r) = (to_mat(&a), to_mat(&b), to_mat(&q), to_mat(&r));
-    let l = run(py, move |_| riccati::dlqr(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref()))?;
+    let small = a.nrows() <= 100;
+    let work = move |_| riccati::dlqr(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref());
+    let l = if small { run_inline(py, work)? } else { run(py, work)? };
     Ok((mat_to_py(py, l.p.as_ref()), mat_to_py(py, l.g.as_ref()), c_array(py, &l.closed_loop), l.residual, l.iterations))
 }
 

@@ -396,6 +396,24 @@ impl Model for FlapLagTorsion {
         self.accelerations(s, c, x, th, dx);
         Ok(())
     }
+    /// One sin/cos for both.
+    #[inline]
+    fn rhs_and_constraints(&self, psi: f64, x: &[f64], th: &[f64], dx: &mut [f64], g: &mut [f64]) -> std::result::Result<(), ModelError> {
+        let (s, c) = psi.sin_cos();
+        dx[0] = x[1];
+        dx[2] = x[3];
+        dx[4] = x[5];
+        self.accelerations(s, c, x, th, dx);
+        if g.len() == 3 {
+            g[0] = match self.set {
+                ConstraintSet::Coning => x[0],
+                ConstraintSet::Thrust => self.thrust(s, c, x),
+            };
+            g[1] = 2.0 * x[0] * c;
+            g[2] = 2.0 * x[0] * s;
+        }
+        Ok(())
+    }
     fn has_tangent(&self) -> bool {
         true
     }

@@ -85,15 +85,17 @@ class FloquetResult:
     def participation(self) -> list[dict[str, float]]:
         """For each mode, the share of |eigenvector|² in each group of states (flap, lag, …)."""
         groups = [GROUP_LABELS.get(_stem(n), _stem(n)) for n in self.state_names]
-        out = []
-        for k in range(self.eigenvectors.shape[1]):
-            w = np.abs(self.eigenvectors[:, k]) ** 2
-            share: dict[str, float] = {}
-            for g, v in zip(groups, w):
-                share[g] = share.get(g, 0.0) + float(v)
-            total = sum(share.values()) or 1.0
-            out.append({g: v / total for g, v in share.items()})
-        return out
+        names = list(dict.fromkeys(groups))  # in order of first appearance
+        index = {g: i for i, g in enumerate(names)}
+        rows = np.array([index[g] for g in groups], dtype=int)
+        w = np.abs(self.eigenvectors) ** 2  # (states, modes)
+        shares = np.zeros((len(names), w.shape[1]))
+        np.add.at(shares, rows, w)  # vectorized: O(n²) in NumPy, not in Python
+        totals = shares.sum(axis=0)
+        totals[totals == 0] = 1.0
+        shares /= totals
+        return [{g: float(shares[i, k]) for i, g in enumerate(names)}
+                for k in range(w.shape[1])]
 
     def to_dict(self) -> dict:
         return {

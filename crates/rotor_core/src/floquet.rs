@@ -25,6 +25,10 @@ pub struct Floquet {
 impl Floquet {
     /// Decompose `phi` (n × n) sampled over `interval`.
     pub fn new(phi: MatRef<'_, f64>, interval: f64) -> Result<Self> {
+        crate::linalg::with_parallelism(phi.nrows(), || Self::decompose(phi, interval))
+    }
+
+    fn decompose(phi: MatRef<'_, f64>, interval: f64) -> Result<Self> {
         let n = phi.nrows();
         crate::linalg::check(phi, "monodromy matrix", (n, n))?;
         if !(interval.is_finite() && interval > 0.0) {

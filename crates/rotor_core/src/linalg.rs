@@ -86,3 +86,20 @@ pub fn pbh_margin(a: MatRef<'_, f64>, b: MatRef<'_, f64>, lambda: c64) -> Result
     let scale = a.norm_l2().max(b.norm_l2()).max(1.0);
     Ok(sv.last().copied().unwrap_or(0.0) / scale)
 }
+
+/// Below this order faer's kernels run faster on one thread than split over rayon (measured on
+/// 2 cores: the DARE at n = 50 takes 1.5 ms sequential against 4.0 ms parallel, the
+/// eigenvalues at n = 200 10.8 ms against 18.1 ms).
+pub const PARALLEL_MIN_ORDER: usize = 400;
+
+/// Run `f` with faer's parallelism chosen by the problem order `n`: sequential below
+/// [`PARALLEL_MIN_ORDER`], rayon (all threads) at and above it; rayon is set again afterwards.
+/// faer's setting is process-wide, so a concurrent call of another size may run, for the moment,
+/// with the other setting: that changes its speed, never its result.
+pub fn with_parallelism<T>(n: usize, f: impl FnOnce() -> T) -> T {
+    let par = if n < PARALLEL_MIN_ORDER { faer::Par::Seq } else { faer::Par::rayon(0) };
+    faer::set_global_parallelism(par);
+    let out = f();
+    faer::set_global_parallelism(faer::Par::rayon(0));
+    out
+}

@@ -141,6 +141,10 @@ fn stein(ac: MatRef<'_, f64>, m: MatRef<'_, f64>) -> Option<Mat<f64>> {
 
 /// The stabilizing solution P of the DARE, with its gain; see the module docs.
 pub fn dare(a: MatRef<'_, f64>, b: MatRef<'_, f64>, q: MatRef<'_, f64>, r: MatRef<'_, f64>, opts: &DareOptions) -> Result<Lqr> {
+    linalg::with_parallelism(a.nrows(), || dare_inner(a, b, q, r, opts))
+}
+
+fn dare_inner(a: MatRef<'_, f64>, b: MatRef<'_, f64>, q: MatRef<'_, f64>, r: MatRef<'_, f64>, opts: &DareOptions) -> Result<Lqr> {
     validate(a, b, q, r)?;
     let n = a.nrows();
     let rinv_bt = solve_spd(r, b.transpose(), "R")?;

@@ -14,7 +14,6 @@ Run: python examples/01_mathieu_stabilize.py
 import math
 
 import numpy as np
-
 import rotortrim
 
 A, Q, C = 1.0, 0.3, 0.02

@@ -17,7 +17,6 @@ import math
 import time
 
 import numpy as np
-
 import rotortrim
 
 BUILTIN = rotortrim.models.flap()

@@ -25,7 +25,6 @@ Run: python examples/03_user_trim_constraint.py
 import math
 
 import numpy as np
-
 import rotortrim
 
 GAMMA, P, K3, MU, LAM = 5.0, 1.1025, 40.0, 0.3, 0.04

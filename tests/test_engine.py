@@ -5,7 +5,6 @@ import json
 
 import numpy as np
 import pytest
-
 import rotortrim
 from rotortrim.observer import Estimator
 
@@ -76,7 +75,6 @@ def test_current_observer_error_dynamics_exact(rng):
         z = rng.normal(size=5)
         est.update(C @ z, np.zeros(3))
         e_prev = z - est.z
-        dth = np.zeros(3)
         worst = 0.0
         for _ in range(10):
             dth_new = rng.normal(size=3) * 0.1
@@ -84,7 +82,7 @@ def test_current_observer_error_dynamics_exact(rng):
             est.update(C @ z, dth_new)
             e = z - est.z
             worst = max(worst, np.abs(e - Acl @ e_prev).max())
-            e_prev, dth = e, dth_new
+            e_prev = e
         assert (worst < 1e-12) == exact, (kind, worst)
 
 

@@ -13,11 +13,18 @@ import time
 
 import numpy as np
 import pytest
-
 import rotortrim
+from rotortrim import (
+    DimensionError,
+    InputError,
+    Model,
+    ParameterError,
+    RiccatiError,
+    RotortrimError,
+    SimulationDiverged,
+    TrimNotConverged,
+)
 from rotortrim.user_model import NUMBA_SIGNATURE as SIG
-from rotortrim import (DimensionError, InputError, Model, ParameterError, RiccatiError,
-                       RotortrimError, SimulationDiverged, TrimNotConverged)
 
 try:
     import numba

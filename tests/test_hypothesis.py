@@ -7,11 +7,10 @@ import math
 
 import numpy as np
 import pytest
+import rotortrim
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
-
-import rotortrim
 from rotortrim import Model, RotortrimError
 
 try:

@@ -3,9 +3,8 @@ mateqn_test checks its own): residual, gain identity, closed-loop stability."""
 
 import numpy as np
 import pytest
-import scipy.linalg as sla
-
 import rotortrim
+import scipy.linalg as sla
 from darex_cases import CASES, OUT_OF_DOMAIN
 
 

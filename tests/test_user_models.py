@@ -9,7 +9,6 @@ import threading
 
 import numpy as np
 import pytest
-
 import rotortrim
 from rotortrim import Model
 

@@ -13,9 +13,8 @@ all placing or reaching poles inside the unit circle.
 import warnings
 
 import numpy as np
-import scipy.signal as ss
-
 import rotortrim
+import scipy.signal as ss
 
 
 def rows():

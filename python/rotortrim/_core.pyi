@@ -1,6 +1,6 @@
 # Type stubs of the compiled module rotortrim._core (crates/rotortrim_py). Private: use the
 # public functions of rotortrim, which validate their inputs and document the mathematics.
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray

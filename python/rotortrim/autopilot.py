@@ -3,7 +3,7 @@ in periodicity and trim (the paper's Eqs. (4)–(19))."""
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -9,7 +9,7 @@ import numpy as np
 from . import _core
 from ._validate import any_matrix, matrix, positive_float, vector
 from .errors import TrimNotConverged
-from .model import Model, as_model
+from .model import as_model
 from .simulate import accepts_difference, jacobian_full
 
 #: Physical meaning of the state-name stems, for mode labels.

@@ -24,7 +24,7 @@ the expected and found shapes; a non-finite value (or, for numba, a non-zero sta
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

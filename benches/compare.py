@@ -63,6 +63,26 @@ def best_time(fn, *, min_total=0.3, repeats=5, max_loops=100000):
     return best
 
 
+def paired_best(*fns, min_total=0.6, repeats=15):
+    """Best mean time per call of each function, their repeats interleaved (A B A B …) so that
+    the other jobs on this shared machine weigh on each alike."""
+    loops = []
+    for fn in fns:
+        fn()
+        t0 = time.perf_counter()
+        fn()
+        once = max(time.perf_counter() - t0, 1e-7)
+        loops.append(int(max(1, (min_total / repeats / len(fns)) / once)))
+    best = [math.inf] * len(fns)
+    for _ in range(repeats):
+        for i, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            for _ in range(loops[i]):
+                fn()
+            best[i] = min(best[i], (time.perf_counter() - t0) / loops[i])
+    return best
+
+
 def fmt_t(t):
     if t is None or not np.isfinite(t):
         return "—"
@@ -195,16 +215,16 @@ def row_period(out, quick):
     rhs_ref = peers["args"][1]
     x_ref, _, _ = solve_ivp_period(rhs_ref, x0, th, 1e-13, 1e-15, p)
     err_rk4 = float(np.max(np.abs(x_rt - x_ref)))
-    t_rt = best_time(lambda: rotortrim.period_map(m, x0, th))
     t_crit = criterion_estimate("period/flap-lag-torsion")
-    res = {"steps": steps, "rotortrim_s": t_rt, "criterion_rust_s": t_crit, "rk4_error": err_rk4}
+    res = {"steps": steps, "criterion_rust_s": t_crit, "rk4_error": err_rk4}
     rows = [(f"1. one period of flap-lag-torsion ({steps} RK4 steps, x(T) error {err_rk4:.1e})",
              "", "", "", "")]
     for kind, label in (("args", "same expressions, parameters as arguments"),
                         ("folded", "parameters folded into constants by SymPy")):
         rk4, rhs_aug, _ = peers[kind]
         x_nb, _ = rk4(x0, th, p, steps)
-        t_nb = best_time(lambda rk4=rk4: rk4(x0, th, p, steps))
+        t_rt, t_nb = paired_best(lambda: rotortrim.period_map(m, x0, th),
+                                 lambda rk4=rk4: rk4(x0, th, p, steps))
         chosen = None
         for rtol in [1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 1e-8, 1e-9, 1e-10]:
             xs, _, nfev = solve_ivp_period(rhs_aug, x0, th, rtol, rtol * 1e-2, p)
@@ -216,7 +236,7 @@ def row_period(out, quick):
         t_ivp = best_time(lambda rhs_aug=rhs_aug: solve_ivp_period(rhs_aug, x0, th, rtol,
                                                                  rtol * 1e-2, p),
                           min_total=1.0 if not quick else 0.3, repeats=3)
-        res[kind] = dict(numba_s=t_nb, solve_ivp_s=t_ivp, solve_ivp_rtol=rtol,
+        res[kind] = dict(rotortrim_s=t_rt, numba_s=t_nb, solve_ivp_s=t_ivp, solve_ivp_rtol=rtol,
                          solve_ivp_error=err_ivp, solve_ivp_nfev=nfev,
                          numba_vs_rotortrim_x=float(np.max(np.abs(x_rt - x_nb))),
                          ratio_vs_numba=t_rt / t_nb, speedup_vs_solve_ivp=t_ivp / t_rt)
@@ -246,8 +266,11 @@ def row_threads(out, quick):
     for name, params, diff in cases:
         m = rotortrim.models.get(name, **params)
         x0, th = np.zeros(m.n_states), np.zeros(m.n_controls)
-        t1 = best_time(lambda: rotortrim.jacobian(m, x0, th, difference=diff, threads=1))
-        t2 = best_time(lambda: rotortrim.jacobian(m, x0, th, difference=diff, threads=2))
+        t1, t2 = paired_best(
+            lambda m=m, x0=x0, th=th, diff=diff: rotortrim.jacobian(m, x0, th, difference=diff,
+                                                                   threads=1),
+            lambda m=m, x0=x0, th=th, diff=diff: rotortrim.jacobian(m, x0, th, difference=diff,
+                                                                   threads=2))
         label = f"{name}{'' if not params else ' n=' + str(params['n'])} ({diff})"
         out["threads"].append(dict(model=label, one_thread_s=t1, two_threads_s=t2, speedup=t1 / t2))
         rows.append((f"  {label}", fmt_t(t2), fmt_t(t1), f"{t1 / t2:.2f}× speed-up",
@@ -281,8 +304,13 @@ def row_dare(out, quick):
     for n in sizes:
         A, B, Q, R = dare_problem(n)
         mt = 0.5 if n <= 200 else 0.1
-        t_rt = best_time(lambda: rotortrim.dare(A, B, Q, R), min_total=mt)
-        t_sp = best_time(lambda: scipy.linalg.solve_discrete_are(A, B, Q, R), min_total=mt)
+        if n <= 200:
+            t_rt, t_sp = paired_best(lambda: rotortrim.dare(A, B, Q, R),
+                                     lambda: scipy.linalg.solve_discrete_are(A, B, Q, R),
+                                     min_total=4 * mt)
+        else:
+            t_rt = best_time(lambda: rotortrim.dare(A, B, Q, R), min_total=mt)
+            t_sp = best_time(lambda: scipy.linalg.solve_discrete_are(A, B, Q, R), min_total=mt)
         t_ct = best_time(lambda: control.dare(A, B, Q, R, method="slycot"), min_total=mt)
         t_dl = best_time(lambda: control.dlqr(A, B, Q, R, method="slycot"), min_total=mt)
         r_rt = dare_residual(A, B, Q, R, rotortrim.dare(A, B, Q, R))

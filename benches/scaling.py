@@ -46,7 +46,7 @@ if central:
 A, B = discrete_model(jr.J, n)
 out["dare_s"], lqr = timed(lambda: rotortrim.dlqr(A, B))
 out["dare_residual"] = float(lqr.residual)
-out["period_s"], _ = timed(lambda: rotortrim.period_map(m, x, th))
+out["period_s"] = min(timed(lambda: rotortrim.period_map(m, x, th))[0] for _ in range(5))
 phi = jr.J[:n, :n] + np.eye(n)
 out["floquet_eig_s"], _ = timed(lambda: floquet_of_monodromy(phi, m.period, m.state_names))
 tracemalloc.start()
@@ -95,20 +95,29 @@ def main(argv=None):
     ap.add_argument("--no-central-above", type=int, default=2000,
                     help="skip the central-difference Jacobian above this n")
     ap.add_argument("--out", default=str(ROOT / "benches" / "results"))
+    ap.add_argument("--replot", action="store_true",
+                    help="redo the table, fits and plot from an existing scaling.json")
     args = ap.parse_args(argv)
-    rows = []
-    for n in args.sizes:
-        print(f"... n = {n}", file=sys.stderr, flush=True)
-        rows.append(run_one(n, n <= args.no_central_above))
-        print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
-    ns = [r["n"] for r in rows]
-    exps = {key: fit(ns, [r.get(key) for r in rows]) for key, _ in SERIES}
     outdir = Path(args.out)
     outdir.mkdir(parents=True, exist_ok=True)
-    (outdir / "scaling.json").write_text(json.dumps({"rows": rows, "exponents": exps}, indent=2))
+    if args.replot:
+        rows = json.loads((outdir / "scaling.json").read_text())["rows"]
+    else:
+        rows = []
+        for n in args.sizes:
+            print(f"... n = {n}", file=sys.stderr, flush=True)
+            rows.append(run_one(n, n <= args.no_central_above))
+            print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
+    ns = [r["n"] for r in rows]
+    exps = {key: fit(ns, [r.get(key) for r in rows]) for key, _ in SERIES}
+    exps_big = {key: fit(ns, [r.get(key) for r in rows], nmin=500) for key, _ in SERIES}
+    (outdir / "scaling.json").write_text(json.dumps({"rows": rows, "exponents": exps,
+                                                     "exponents_n_ge_500": exps_big}, indent=2))
 
     def f(t):
-        return "—" if t is None else (f"{t * 1e3:.1f} ms" if t < 1 else f"{t:.2f} s")
+        if t is None:
+            return "—"
+        return f"{t * 1e6:.0f} µs" if t < 1e-3 else (f"{t * 1e3:.1f} ms" if t < 1 else f"{t:.2f} s")
 
     md = ["| n | Jacobian exact | Jacobian central | DARE | Floquet eig | one period | "
           "whole trim | periods | peak RSS | tracemalloc peak |",
@@ -119,8 +128,16 @@ def main(argv=None):
                   f"{f(r['trim_s'])} {'' if r['converged'] else '(NOT converged)'} | "
                   f"{r['periods']} | {r['peak_rss_mb']:.0f} MB | {r['tracemalloc_peak_mb']:.0f} MB |")
     md.append("")
+    md.append("Single runs (the period: best of 5) in a fresh process each; below n ≈ 100 the "
+              "first call's costs (rayon's thread pool starting) and the background load "
+              "dominate, hence e.g. the exact Jacobian at n = 20.")
+    md.append("")
     md.append("Fitted exponents p (cost ∝ n^p, n ≥ 100): " + ", ".join(
         f"{label} {exps[key]:.2f}" for key, label in SERIES if exps[key] is not None) + ".")
+    md.append("")
+    md.append("Over the top sizes only (n ≥ 500), where the O(n³) kernels dominate: " + ", ".join(
+        f"{label} {exps_big[key]:.2f}" for key, label in SERIES if exps_big[key] is not None)
+        + ".")
     text = "\n".join(md) + "\n"
     (outdir / "scaling.md").write_text(text)
     print(text)
@@ -136,10 +153,13 @@ def main(argv=None):
             if not pts:
                 continue
             p = exps[key]
-            ax.loglog(*zip(*pts), "o-", label=f"{label}" + (f"  (n^{p:.2f})" if p else ""))
+            q = exps_big[key]
+            ax.loglog(*zip(*pts), "o-", label=f"{label}" + (f"  (n^{p:.2f}" if p else "")
+                      + (f"; n^{q:.2f} for n ≥ 500)" if q else (")" if p else "")))
         ax.set_xlabel("states n")
         ax.set_ylabel("seconds")
-        ax.set_title("ring model: cost against the number of states (2 cores)")
+        ax.set_title("ring model: cost against the number of states (2 cores)\n"
+                     "exponents fitted over n ≥ 100 and n ≥ 500", fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
         fig.tight_layout()

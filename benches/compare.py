@@ -273,7 +273,9 @@ def row_threads(out, quick):
                                                                    threads=2))
         label = f"{name}{'' if not params else ' n=' + str(params['n'])} ({diff})"
         out["threads"].append(dict(model=label, one_thread_s=t1, two_threads_s=t2, speedup=t1 / t2))
+        one_pass = diff == "exact" and m.n_states + m.n_controls <= 16  # a single chunk
         rows.append((f"  {label}", fmt_t(t2), fmt_t(t1), f"{t1 / t2:.2f}× speed-up",
+                     "n/a: one pass, one chunk (docs/performance.md, note 2)" if one_pass else
                      "≥ 1.8×: " + ("met" if t1 / t2 >= 1.8 else "NOT met")))
     return rows
 

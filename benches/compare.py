@@ -41,7 +41,6 @@ if any(v in os.environ for v in _BLAS_VARS) and not os.environ.get("_COMPARE_REE
     os.execve(sys.executable, [sys.executable, *sys.argv], env)
 
 import numpy as np  # noqa: E402
-
 import rotortrim  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -34,11 +34,16 @@ def test_readme_has_the_two_setup_commands():
                      'pip install ".[test]" && python -m pytest']
 
 
-def test_python_snippet_runs(tmp_path, monkeypatch):
+def test_python_snippets_run(tmp_path, monkeypatch):
+    """The README's Python blocks, in order, in one namespace (as a reader would paste them)."""
     monkeypatch.chdir(tmp_path)
-    (code,) = blocks("python")
-    exec(compile(code, "README.md", "exec"), {})
+    namespace: dict = {}
+    code = blocks("python")
+    assert len(code) >= 2
+    for k, block in enumerate(code):
+        exec(compile(block, f"README.md python block {k + 1}", "exec"), namespace)
     assert (tmp_path / "trim.json").exists() and (tmp_path / "trim.png").exists()
+    assert namespace["held"].converged
 
 
 @pytest.fixture(scope="module")

@@ -44,10 +44,12 @@ impl MapOptions {
         }
         let allowed = model.passages_per_period().max(1);
         if allowed % q != 0 {
-            return Err(Error::invalid(
-                "samples_per_period",
-                format!("model '{}' can be sampled 1 or {allowed} times per period (its blade passages), not {q}", model.name()),
-            ));
+            let why = if allowed == 1 {
+                format!("model '{}' (with these parameters) can be sampled only once per period: its blade passages are not alike", model.name())
+            } else {
+                format!("model '{}' can be sampled by any divisor of {allowed} (its blade passages) per period, not {q}", model.name())
+            };
+            return Err(Error::invalid("samples_per_period", why));
         }
         let steps = self.steps_per_period.unwrap_or_else(|| model.default_steps_per_period());
         if steps == 0 {

@@ -14,16 +14,16 @@ from .model import as_model
 from .observer import Estimator, measurement_matrix
 from .results import TrimResult
 from .riccati import dlqr, observer_gain
-from .simulate import accepts_difference, discrete_model, jacobian_full, period_map
+from .simulate import DIFFERENCES, discrete_model, jacobian_full, period_map
 
 Progress = Callable[[int, int, float], None]
 
 
-@accepts_difference("auto")
 def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_periods=100,
          tol=1e-6, observer="current", method="autopilot", steps_per_period=None,
          samples_per_period=1, floquet=True, raise_on_failure=False, observer_start="jacobian",
-         relinearize: int | None = None, progress: Progress | None = None) -> TrimResult:
+         relinearize: int | None = None, difference: str = "auto",
+         progress: Progress | None = None) -> TrimResult:
     """Trim ``model``: find controls Θ and a periodic orbit x0 with x(τ) = x0 and g = d.
 
     The auto-pilot (``method="autopilot"``) linearizes once at the initial guess: the
@@ -83,25 +83,28 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
     theta = np.zeros(m) if controls0 is None else vector(controls0, m, "controls0")
     x = np.zeros(n) if x0 is None else vector(x0, n, "x0")
     sampling = dict(steps_per_period=steps_per_period, samples_per_period=samples_per_period)
+    if difference not in DIFFERENCES:
+        raise InputError(f"difference must be one of {', '.join(DIFFERENCES)}, not {difference!r}")
+    jac = dict(sampling, difference=difference)  # every Jacobian of the trim
     if observer not in ("current", "paper"):
         raise InputError(f"observer must be 'current' or 'paper', not {observer!r}")
     if method == "newton":
         from .shooting import newton_trim
 
         res = newton_trim(model, x, theta, tol=tol, max_iter=max_periods, progress=progress,
-                          **sampling)
+                          **jac)
     elif method == "autopilot":
         if observer_start not in ("jacobian", "zero"):
             raise InputError(f"observer_start must be 'jacobian' or 'zero', not {observer_start!r}")
         if relinearize is not None:
             relinearize = positive_int(relinearize, "relinearize")
         res = _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer, sampling,
-                         progress, observer_start, relinearize)
+                         jac, progress, observer_start, relinearize)
     else:
         raise InputError(f"method must be 'autopilot' or 'newton', not {method!r}")
     if floquet and res.converged:
         with noting(f"while computing the Floquet multipliers of the trim of '{model.name}'"):
-            jr = jacobian_full(model, res.x0, res.controls, **sampling)
+            jr = jacobian_full(model, res.x0, res.controls, **jac)
         res.periods_simulated += 2 * (n + m) + 1
         res.floquet = floquet_of_monodromy(jr.J[:n, :n] + np.eye(n),
                                            model.period / samples_per_period, model.state_names)
@@ -114,13 +117,13 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
     return res
 
 
-def _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer_kind, sampling,
+def _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer_kind, sampling, jac,
                progress, observer_start="jacobian", relinearize=None):
     n, m = model.n_states, model.n_controls
     d = model.targets
     with noting(f"while computing the Jacobian of '{model.name}' at the initial guess (period 1 "
                 f"of the trim)"):
-        jr = jacobian_full(model, x, theta, **sampling)
+        jr = jacobian_full(model, x, theta, **jac)
     A, B = discrete_model(jr.J, n)
     lqr = dlqr(A, B, Q, R)
     G = lqr.G
@@ -171,7 +174,7 @@ def _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer_kind, 
         x = x_next
         if relinearize and k % relinearize == 0:
             with noting(f"while re-linearizing '{model.name}' after period {k} of the trim"):
-                jr = jacobian_full(model, x, theta, **sampling)
+                jr = jacobian_full(model, x, theta, **jac)
             A, B = discrete_model(jr.J, n)
             lqr = dlqr(A, B, Q, R)
             G = lqr.G

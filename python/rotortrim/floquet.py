@@ -10,7 +10,7 @@ from . import _core
 from ._validate import any_matrix, matrix, positive_float, vector
 from .errors import TrimNotConverged
 from .model import as_model
-from .simulate import accepts_difference, jacobian_full
+from .simulate import jacobian_full
 
 #: Physical meaning of the state-name stems, for mode labels.
 GROUP_LABELS = {"beta": "flap", "zeta": "lag", "theta": "pitch", "xi": "lag"}
@@ -154,9 +154,8 @@ def periodic_orbit(model, controls, x0=None, *, tol=1e-11, max_iter=30, **sampli
     raise TrimNotConverged(f"no periodic orbit found within {max_iter} Newton iterations")
 
 
-@accepts_difference("auto")
 def floquet(model, *, controls=None, x0=None, steps_per_period=None, samples_per_period=1,
-            find_orbit=True) -> FloquetResult:
+            find_orbit=True, difference="auto") -> FloquetResult:
     """Floquet analysis of the periodic orbit of ``model`` at fixed ``controls``.
 
     Parameters
@@ -175,7 +174,8 @@ def floquet(model, *, controls=None, x0=None, steps_per_period=None, samples_per
         (resolves multipliers down to ~1e-15), else central differences (~1e-10).
     """
     model = as_model(model)
-    sampling = dict(steps_per_period=steps_per_period, samples_per_period=samples_per_period)
+    sampling = dict(steps_per_period=steps_per_period, samples_per_period=samples_per_period,
+                    difference=difference)
     th = np.zeros(model.n_controls) if controls is None else vector(controls, model.n_controls,
                                                                     "controls")
     if find_orbit:

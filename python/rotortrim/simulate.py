@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import contextvars
-import functools
-import inspect
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,40 +76,9 @@ class JacobianResult:
 
 DIFFERENCES = ("central", "forward", "exact", "auto")
 
-#: The difference :func:`jacobian_full` uses when called with ``difference=None``: "central",
-#: except inside a call decorated with :func:`accepts_difference` (trim, floquet), which sets it.
-_DIFFERENCE: contextvars.ContextVar[str] = contextvars.ContextVar("difference", default="central")
-
-
 def _bad_difference(difference) -> str:
     return (f"difference must be 'central' or 'forward' (finite differences), 'exact' (the RK4 "
             f"map's exact derivative) or 'auto' (exact when available), not {difference!r}")
-
-
-def accepts_difference(default: str = "auto"):
-    """Give a function a keyword ``difference`` (default ``default``) that every Jacobian it
-    computes through :func:`jacobian_full` uses: "auto" (exact when the model provides it, else
-    central differences), "exact", "central" or "forward"."""
-
-    def wrap(fn):
-        @functools.wraps(fn)
-        def inner(*args, difference=default, **kwargs):
-            if difference not in DIFFERENCES:
-                raise InputError(_bad_difference(difference))
-            token = _DIFFERENCE.set(difference)
-            try:
-                return fn(*args, **kwargs)
-            finally:
-                _DIFFERENCE.reset(token)
-
-        sig = inspect.signature(fn)
-        params = list(sig.parameters.values())
-        extra = inspect.Parameter("difference", inspect.Parameter.KEYWORD_ONLY, default=default)
-        at = next((i for i, p in enumerate(params) if p.kind == p.VAR_KEYWORD), len(params))
-        inner.__signature__ = sig.replace(parameters=params[:at] + [extra] + params[at:])
-        return inner
-
-    return wrap
 
 
 def has_exact_jacobian(model) -> bool:
@@ -133,14 +99,14 @@ def resolve_difference(model, difference: str) -> str:
 
 
 def jacobian_full(model, x0, controls, *, steps_per_period=None, samples_per_period=1,
-                  difference=None, rel_step=None, parallel=True, threads=None) -> JacobianResult:
-    """:func:`jacobian` with the map's value at the base point (``difference=None``: "central",
-    or the ``difference`` given to the enclosing :func:`rotortrim.trim` / :func:`floquet`)."""
+                  difference="central", rel_step=None, parallel=True,
+                  threads=None) -> JacobianResult:
+    """:func:`jacobian` with the map's value at the base point."""
     model = as_model(model)
     steps, samples = _sampling(model, steps_per_period, samples_per_period)
     x0 = vector(x0, model.n_states, "x0")
     th = vector(controls, model.n_controls, "controls")
-    difference = resolve_difference(model, _DIFFERENCE.get() if difference is None else difference)
+    difference = resolve_difference(model, difference)
     rel_step = None if rel_step is None else positive_float(rel_step, "rel_step")
     threads = _THREADS if threads is None else positive_int(threads, "threads")
     J, F, x1, g = _core.jacobian(model._core, x0, th, steps, samples, difference == "central",

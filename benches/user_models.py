@@ -20,6 +20,7 @@ tables and writes ``user_models.json`` there.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import math
 import os
@@ -29,9 +30,7 @@ import timeit
 from pathlib import Path
 
 import numpy as np
-
 import rotortrim
-from rotortrim.user_model import NUMBA_SIGNATURE
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILTIN = rotortrim.models.flap()
@@ -41,45 +40,16 @@ META = dict(n_states=2, n_controls=3, period=2.0 * math.pi, targets=BUILTIN.targ
 X0, TH = np.array([0.05, -0.01]), np.array([0.1, 0.02, -0.03])
 
 
-def flap(psi, x, th):
-    """dx/dt of flap; x (2,) or (2, k), th (3,) or (3, k)."""
-    s, c = math.sin(psi), math.cos(psi)
-    theta = th[0] + th[1] * s + th[2] * c
-    damping = G8 * (1.0 + 4.0 / 3.0 * MU * s)
-    stiffness = P + G8 * (4.0 / 3.0 * MU * c + MU * MU * 2.0 * s * c)
-    forcing = G8 * (theta * (1.0 + 8.0 / 3.0 * MU * s + 2.0 * MU * MU * s * s)
-                    - LAM * (4.0 / 3.0 + 2.0 * MU * s))
-    return [x[1], forcing - damping * x[1] - stiffness * x[0]]
-
-
-def flap_g(psi, x, th):
-    return [x[0], 2.0 * x[0] * math.cos(psi), 2.0 * x[0] * math.sin(psi)]
+# The flap model as a user writes it: the definitions of examples/02_flap_user_models.py.
+_spec = importlib.util.spec_from_file_location(
+    "flap_user_models", ROOT / "examples" / "02_flap_user_models.py")
+_example = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_example)
+flap, flap_g = _example.flap, _example.flap_constraints
 
 
 def numba_flap():
-    import numba
-
-    g8, p, mu, lam = G8, P, MU, LAM
-
-    @numba.cfunc(NUMBA_SIGNATURE, error_model="numpy")
-    def rhs(psi, x, th, out):
-        s, c = math.sin(psi), math.cos(psi)
-        theta = th[0] + th[1] * s + th[2] * c
-        damping = g8 * (1.0 + 4.0 / 3.0 * mu * s)
-        stiffness = p + g8 * (4.0 / 3.0 * mu * c + mu * mu * 2.0 * s * c)
-        forcing = g8 * (theta * (1.0 + 8.0 / 3.0 * mu * s + 2.0 * mu * mu * s * s)
-                        - lam * (4.0 / 3.0 + 2.0 * mu * s))
-        out[0] = x[1]
-        out[1] = forcing - damping * x[1] - stiffness * x[0]
-        return 0
-
-    @numba.cfunc(NUMBA_SIGNATURE, error_model="numpy")
-    def g(psi, x, th, out):
-        out[0] = x[0]
-        out[1] = 2.0 * x[0] * math.cos(psi)
-        out[2] = 2.0 * x[0] * math.sin(psi)
-        return 0
-
+    rhs, g = _example.numba_cfuncs()
     return rotortrim.Model.from_numba(rhs, constraints=g, name="flap-numba", **META)
 
 

@@ -47,11 +47,12 @@ def flap_constraints(psi, x, th):
 flap_vectorized, flap_constraints_vectorized = flap, flap_constraints
 
 
-def numba_flap():
-    """3. numba cfuncs int32(t, double* x, double* theta, double* out), 0 on success."""
+def numba_cfuncs():
+    """3. numba cfuncs int32(t, double* x, double* theta, double* out), 0 on success:
+    (rhs, constraints)."""
     import numba
+    from rotortrim.user_model import NUMBA_SIGNATURE as sig
 
-    sig = rotortrim.user_model.NUMBA_SIGNATURE
     g8, p_, mu, lam = G8, P, MU, LAM  # globals are frozen into the compiled code
 
     @numba.cfunc(sig, error_model="numpy")
@@ -73,6 +74,11 @@ def numba_flap():
         out[2] = 2.0 * x[0] * math.sin(psi)
         return 0
 
+    return rhs, constraints
+
+
+def numba_flap():
+    rhs, constraints = numba_cfuncs()
     return rotortrim.Model.from_numba(rhs, constraints=constraints, name="flap-numba", **META)
 
 

@@ -4,8 +4,10 @@ Rust model with the same equations, and through every public entry point."""
 from __future__ import annotations
 
 import gc
+import importlib.util
 import math
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,61 +23,16 @@ X0, TH = np.array([0.01, -0.02]), np.array([0.1, 0.01, -0.02])
 TWO_PI = 2.0 * math.pi
 
 
-# The flap model of crates/rotor_core/src/models/flap.rs, term by term in the same order.
-def flap_rhs(psi, x, th):
-    s, c = math.sin(psi), math.cos(psi)
-    theta = th[0] + th[1] * s + th[2] * c
-    damping = G8 * (1.0 + 4.0 / 3.0 * MU * s)
-    stiffness = P + G8 * (4.0 / 3.0 * MU * c + MU * MU * 2.0 * s * c)
-    forcing = G8 * (theta * (1.0 + 8.0 / 3.0 * MU * s + 2.0 * MU * MU * s * s)
-                    - LAM * (4.0 / 3.0 + 2.0 * MU * s))
-    return np.array([x[1], forcing - damping * x[1] - stiffness * x[0]])
-
-
-def flap_g(psi, x, th):
-    return np.array([x[0], 2.0 * x[0] * math.cos(psi), 2.0 * x[0] * math.sin(psi)])
-
-
-def flap_rhs_v(psi, x, th):
-    s, c = math.sin(psi), math.cos(psi)
-    theta = th[0] + th[1] * s + th[2] * c
-    damping = G8 * (1.0 + 4.0 / 3.0 * MU * s)
-    stiffness = P + G8 * (4.0 / 3.0 * MU * c + MU * MU * 2.0 * s * c)
-    forcing = G8 * (theta * (1.0 + 8.0 / 3.0 * MU * s + 2.0 * MU * MU * s * s)
-                    - LAM * (4.0 / 3.0 + 2.0 * MU * s))
-    return np.stack([x[1], forcing - damping * x[1] - stiffness * x[0]])
-
-
-def flap_g_v(psi, x, th):
-    return np.stack([x[0], 2.0 * x[0] * math.cos(psi), 2.0 * x[0] * math.sin(psi)])
-
-
-def _numba_flap():
-    from rotortrim.user_model import NUMBA_SIGNATURE as sig
-
-    g8, p, mu, lam = G8, P, MU, LAM
-
-    @numba.cfunc(sig, error_model="numpy")
-    def rhs(psi, x, th, out):
-        s = math.sin(psi)
-        c = math.cos(psi)
-        theta = th[0] + th[1] * s + th[2] * c
-        damping = g8 * (1.0 + 4.0 / 3.0 * mu * s)
-        stiffness = p + g8 * (4.0 / 3.0 * mu * c + mu * mu * 2.0 * s * c)
-        forcing = g8 * (theta * (1.0 + 8.0 / 3.0 * mu * s + 2.0 * mu * mu * s * s)
-                        - lam * (4.0 / 3.0 + 2.0 * mu * s))
-        out[0] = x[1]
-        out[1] = forcing - damping * x[1] - stiffness * x[0]
-        return 0
-
-    @numba.cfunc(sig, error_model="numpy")
-    def g(psi, x, th, out):
-        out[0] = x[0]
-        out[1] = 2.0 * x[0] * math.cos(psi)
-        out[2] = 2.0 * x[0] * math.sin(psi)
-        return 0
-
-    return rhs, g
+# The flap model of crates/rotor_core/src/models/flap.rs as a user writes it, three ways: the
+# definitions of examples/02_flap_user_models.py (one source for the example, these tests and
+# benches/user_models.py).
+_spec = importlib.util.spec_from_file_location(
+    "flap_user_models", Path(__file__).resolve().parents[1] / "examples" / "02_flap_user_models.py")
+_example = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_example)
+flap_rhs, flap_g = _example.flap, _example.flap_constraints
+flap_rhs_v, flap_g_v = _example.flap_vectorized, _example.flap_constraints_vectorized
+_numba_flap = _example.numba_cfuncs
 
 
 META = dict(n_states=2, n_controls=3, period=TWO_PI, targets=REF.targets,

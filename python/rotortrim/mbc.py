@@ -357,21 +357,19 @@ def multiblade_model(**params) -> MultibladeModel:
         C[jc, js], K[jc, js] = 2 * w * ib, c * w
         C[js, jc], K[js, jc] = -2 * w * ib, -c * w
     M[1, ir] = M[2, ip] = -sb * h
-    M[ip, ip], C[ip, ip], K[ip, ip] = (
-        (p["m_x"] + n * p["m_b"]) * h**2,
-        p["c_x"] * h**2,
-        p["k_x"] * h**2,
-    )
-    M[ir, ir], C[ir, ir], K[ir, ir] = (
-        (p["m_y"] + n * p["m_b"]) * h**2,
-        p["c_y"] * h**2,
-        p["k_y"] * h**2,
-    )
+    _body_terms(M, C, K, p, ip, ir)
     M[ip, 2] = M[ir, 1] = -n / 2 * sb * h
     F[ir, 0] = 1.0
     A, B = _first_order(M, C, K, F)
     names = mbc_names(n) + ["pitch", "roll"]
     return MultibladeModel(A, B, M, C, K, F, names + [s + "_dot" for s in names], p)
+
+
+def _body_terms(M, C, K, p, ip, ir):
+    """The body's pitch and roll diagonal terms (x and y hub equations times h²), in place."""
+    n, h = p["N"], p["h"]
+    M[ip, ip], C[ip, ip], K[ip, ip] = (p["m_x"] + n * p["m_b"]) * h**2, p["c_x"] * h**2, p["k_x"] * h**2
+    M[ir, ir], C[ir, ir], K[ir, ir] = (p["m_y"] + n * p["m_b"]) * h**2, p["c_y"] * h**2, p["k_y"] * h**2
 
 
 def _first_order(M, C, K, F):
@@ -419,16 +417,7 @@ def rotating_matrices(t: float, **params):
     M[b, ir] = M[ir, b] = -sb * h * c
     C[ip, b], K[ip, b] = -2 * om * sb * h * c, om**2 * sb * h * s
     C[ir, b], K[ir, b] = 2 * om * sb * h * s, om**2 * sb * h * c
-    M[ip, ip], C[ip, ip], K[ip, ip] = (
-        (p["m_x"] + n * p["m_b"]) * h**2,
-        p["c_x"] * h**2,
-        p["k_x"] * h**2,
-    )
-    M[ir, ir], C[ir, ir], K[ir, ir] = (
-        (p["m_y"] + n * p["m_b"]) * h**2,
-        p["c_y"] * h**2,
-        p["k_y"] * h**2,
-    )
+    _body_terms(M, C, K, p, ip, ir)
     F = np.zeros((m, 1))
     F[ir, 0] = 1.0
     return M, C, K, F

@@ -15,14 +15,15 @@ use rotor_core::floquet::Floquet;
 use rotor_core::integrate::{self, MapOptions};
 use rotor_core::jacobian::{Difference, FdOptions};
 use rotor_core::{discrete, place, riccati};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 type Arr1<'py> = Bound<'py, PyArray1<f64>>;
 type Arr2<'py> = Bound<'py, PyArray2<f64>>;
 type CArr1<'py> = Bound<'py, PyArray1<Complex64>>;
 
-fn map_options(steps_per_period: Option<usize>, samples_per_period: usize) -> MapOptions {
-    MapOptions { steps_per_period, samples_per_period, cancel: None }
+fn map_options(steps_per_period: Option<usize>, samples_per_period: usize, cancel: Option<Arc<AtomicBool>>) -> MapOptions {
+    MapOptions { steps_per_period, samples_per_period, cancel }
 }
 
 /// Build a built-in model: `builtin_model(name, [(param, value), ...], variant)`.
@@ -64,8 +65,7 @@ fn period_map<'py>(
     let (x0, th) = (from_array1(&x0), from_array1(&theta));
     let m = model.inner.clone();
     let work = move |cancel| {
-        let mut o = map_options(steps_per_period, samples_per_period);
-        o.cancel = cancel;
+        let o = map_options(steps_per_period, samples_per_period, cancel);
         integrate::period_map(m.as_ref(), &x0, &th, &o)
     };
     // a built-in (native, tangent-providing) model's period of < ~1e5 state-steps takes < ~10 ms
@@ -93,8 +93,7 @@ fn trajectory<'py>(
     let n = x0.len();
     let m = model.inner.clone();
     let tr = run(py, move |cancel| {
-        let mut o = map_options(steps_per_period, samples_per_period);
-        o.cancel = cancel;
+        let o = map_options(steps_per_period, samples_per_period, cancel);
         integrate::trajectory(m.as_ref(), &x0, &th, &o)
     })?;
     let rows = tr.t.len();
@@ -123,8 +122,7 @@ fn jacobian<'py>(
     let (x0, th) = (from_array1(&x0), from_array1(&theta));
     let m = model.inner.clone();
     let jac = run(py, move |cancel| {
-        let mut o = map_options(steps_per_period, samples_per_period);
-        o.cancel = cancel;
+        let o = map_options(steps_per_period, samples_per_period, cancel);
         let difference = match (exact, central) {
             (true, _) => Difference::Exact,
             (false, true) => Difference::Central,

@@ -55,11 +55,9 @@ def periodic_orbit(theta, harmonics=20, **params):
     K, g8, mu = harmonics, p["gamma"] / 8.0, p["mu"]
     k = np.arange(-K, K + 1)
     D = np.diag(1j * k)
-    d = _mult(_trig(const=g8, sin=g8 * 4.0 / 3.0 * mu), K)
-    s = _mult(_trig(const=p["P"], cos=g8 * 4.0 / 3.0 * mu, sin2=g8 * mu * mu), K)
+    d, s, wk = _operators(K, p)
     w = _trig(const=4.0 / 3.0, sin=2.0 * mu)
-    delay = np.diag(np.exp(-1j * k * p["tau"]))
-    L = D @ D + d @ D + s + g8 * p["k_lambda"] * _mult(w, K) @ delay
+    L = D @ D + d @ D + s + wk @ np.diag(np.exp(-1j * k * p["tau"]))
     a = _trig(const=1.0, sin=8.0 / 3.0 * mu, sinsq=2.0 * mu * mu)
     th0, ths, thc = theta
     rhs = g8 * (_mult(a, K) @ _unit(_trig(const=th0, sin=ths, cos=thc), K)
@@ -97,6 +95,50 @@ def evaluate(b, psi):
     k = np.arange(-K, K + 1)
     e = np.exp(1j * np.multiply.outer(np.asarray(psi, float), k))
     return (e @ b).real, (e @ (1j * k * b)).real
+
+
+def _operators(harmonics, p):
+    K, g8, mu = harmonics, p["gamma"] / 8.0, p["mu"]
+    d = _mult(_trig(const=g8, sin=g8 * 4.0 / 3.0 * mu), K)
+    s = _mult(_trig(const=p["P"], cos=g8 * 4.0 / 3.0 * mu, sin2=g8 * mu * mu), K)
+    w = g8 * p["k_lambda"] * _mult(_trig(const=4.0 / 3.0, sin=2.0 * mu), K)
+    return d, s, w
+
+
+def characteristic_exponent(guess, harmonics=20, iterations=50, **params):
+    """A characteristic exponent σ (per radian of ψ; Floquet multiplier e^{2πσ}) of the delayed
+    blade, refined by Newton from ``guess``: the homogeneous equation has the solution
+    e^{σψ} Σ c_k e^{ikψ} when M(σ) c = 0,
+
+        M(σ) = S² + d S + s + (γ/8) k_λ w E(σ),  S = diag(σ + ik),  E = diag(e^{−(σ+ik)τ}),
+
+    a nonlinear eigenvalue problem (the delay makes it transcendental in σ). Newton runs on
+    (M(σ) c = 0, ĉ·c = 1) from the smallest singular vector at the guess. Returns (σ, the final
+    residual |M(σ) c| / |c|)."""
+    p = {**DEFAULTS, **params}
+    K, tau = harmonics, p["tau"]
+    d, s, w = _operators(K, p)
+    k = np.arange(-K, K + 1)
+
+    def M(sig):
+        S = np.diag(sig + 1j * k)
+        E = np.diag(np.exp(-(sig + 1j * k) * tau))
+        return S @ S + d @ S + s + w @ E, 2.0 * S + d - tau * (w @ E)
+
+    sig = complex(guess)
+    c = np.linalg.svd(M(sig)[0])[2][-1].conj()
+    c_hat = c.conj() / np.vdot(c, c).real
+    for _ in range(iterations):
+        Ms, dM = M(sig)
+        n = len(c)
+        J = np.zeros((n + 1, n + 1), complex)
+        J[:n, :n], J[:n, n], J[n, :n] = Ms, dM @ c, c_hat
+        r = np.concatenate([Ms @ c, [c_hat @ c - 1.0]])
+        step = np.linalg.solve(J, -r)
+        c, sig = c + step[:n], sig + step[n]
+        if abs(step[n]) < 1e-15 * max(1.0, abs(sig)):
+            break
+    return sig, np.linalg.norm(M(sig)[0] @ c) / np.linalg.norm(c)
 
 
 def main():

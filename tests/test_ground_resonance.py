@@ -1,10 +1,14 @@
 """Hammond's ground-resonance model: the Coleman constant-coefficient check, blade-passage
 sampling, the right-hand side against the equations of docs/models.md §2, the multiblade
 transformation, Deutsch's criterion, mode labels, parameter validation and the instability band.
+
+``rotortrim.mbc`` computes with the core; ``gr_oracle`` (tests/gr_oracle.py) is an independent
+NumPy assembly and RK4 of the same equations that the core is compared against.
 """
 
 from __future__ import annotations
 
+import gr_oracle
 import numpy as np
 import pytest
 import rotortrim
@@ -94,10 +98,11 @@ def test_revolution_multipliers_are_nth_powers_of_passage_multipliers(N):
     "params", [{}, {"Omega": 5.0}, {"Omega": 10.0}, {"N": 3, "Omega": 20.0}, {"N": 7, "h": 0.3}]
 )
 def test_model_metadata_and_default_steps(params):
-    """The NumPy reference uses the Rust model's step rule (docs/ground_resonance.md)."""
+    """The NumPy oracle uses the Rust model's step rule (docs/ground_resonance.md)."""
     m = rotortrim.models.ground_resonance(**params)
     p = {**mbc.DEFAULTS, **params}
-    assert m.default_steps_per_period == mbc.default_steps_per_period(**params)
+    assert m.default_steps_per_period == gr_oracle.default_steps_per_period(**params)
+    assert mbc.default_steps_per_period(**params) == m.default_steps_per_period
     assert m.default_steps_per_period % (8 * p["N"]) == 0
     assert m.period == pytest.approx(2 * np.pi / p["Omega"])
     assert (m.n_states, m.n_controls, m.n_constraints) == (2 * p["N"] + 4, 1, 0)
@@ -293,16 +298,19 @@ def test_one_inoperative_damper_destabilizes_the_regressing_lag_mode():
 
 
 @pytest.mark.slow
-def test_instability_band_from_rust_agrees_with_the_numpy_reference():
+def test_instability_band_from_rust_agrees_with_the_numpy_oracle():
     def rust(**params):
         return rotortrim.floquet(rotortrim.models.ground_resonance(**params)).multipliers
 
     fast = mbc.instability_band(18.0, 36.0, 10, 1e-4, floquet=rust)
-    ref = mbc.instability_band(18.0, 36.0, 10, 1e-4)
-    assert len(fast["bands"]) == len(ref["bands"]) == 1
+    ref = mbc.instability_band(18.0, 36.0, 10, 1e-4, floquet=gr_oracle.multipliers)
+    default = mbc.instability_band(18.0, 36.0, 10, 1e-4)  # the core's monodromy
+    assert len(fast["bands"]) == len(ref["bands"]) == len(default["bands"]) == 1
     (a, b), (c, d) = fast["bands"][0], ref["bands"][0]
     assert a < 27.0 < b
     assert abs(a - c) < 2e-4 and abs(b - d) < 2e-4
+    (e, f) = default["bands"][0]
+    assert abs(a - e) < 2e-4 and abs(b - f) < 2e-4
     # the edges are where the spectral radius crosses 1
     for edge, sign in ((a, -1), (b, 1)):
         assert (
@@ -310,3 +318,56 @@ def test_instability_band_from_rust_agrees_with_the_numpy_reference():
             < 1.0
             < np.max(np.abs(rust(Omega=edge - sign * 1e-3)))
         )
+
+
+def test_instability_band_of_a_given_model():
+    """``model=`` sets the other parameters: with every damper working the default rotor has
+    no band near 27 rad/s, and the scan is the core's spectral radius at each Ω."""
+    intact = rotortrim.models.ground_resonance(inoperative=0)
+    band = mbc.instability_band(24.0, 30.0, 4, 1e-2, model=intact)
+    assert band["bands"] == []
+    oms, rho = band["scan"]
+    for om, r in zip(oms, rho):
+        want = rotortrim.floquet(rotortrim.models.ground_resonance(inoperative=0, Omega=om))
+        assert r == pytest.approx(want.spectral_radius, rel=1e-9)
+        assert r < 1.0
+
+
+@pytest.mark.parametrize(
+    "params", [{}, {"N": 3, "inoperative": 0, "h": 1.7, "k_xi": 3e5}, {"N": 6, "Omega": 35.0}]
+)
+def test_core_matrices_equal_the_numpy_oracle(params):
+    """A(t), B(t) read from the core's right-hand side are the oracle's M⁻¹K, M⁻¹C, M⁻¹F form."""
+    for t in (0.0, 0.0137, 0.21):
+        A, B = mbc.first_order_matrices(t, **params)
+        A_ref, B_ref = gr_oracle.first_order_matrices(t, **params)
+        np.testing.assert_allclose(A, A_ref, rtol=0, atol=1e-12 * np.abs(A_ref).max())
+        np.testing.assert_allclose(B, B_ref, rtol=0, atol=1e-12 * np.abs(B_ref).max())
+
+
+@pytest.mark.parametrize(
+    "params, samples", [({}, 1), ({"inoperative": 0}, 4), ({"N": 3, "inoperative": 0}, 3)]
+)
+def test_core_monodromy_equals_the_numpy_rk4_oracle(params, samples):
+    """The same RK4 at the same steps: the core's exact tangent of the period map and the
+    oracle's matrix RK4 agree to rounding, per revolution and per blade passage (relabelled)."""
+    phi = mbc.monodromy(samples_per_period=samples, **params)
+    ref = gr_oracle.monodromy(samples_per_period=samples, **params)
+    np.testing.assert_allclose(phi, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+    assert mbc.spectral_radius(**params) == pytest.approx(
+        mbc.spectral_radius(gr_oracle.multipliers, **params), rel=1e-9)
+
+
+def test_defaults_are_the_core_model_catalogue():
+    """One parameter table: mbc.DEFAULTS are the defaults of the core's catalogue entry, and a
+    given model's parameters replace them."""
+    name = rotortrim.models.ground_resonance().name
+    (info,) = [m for m in rotortrim.models.catalogue() if m.name == name]
+    assert mbc.DEFAULTS == {p.name: p.default for p in info.parameters}
+    m = rotortrim.models.ground_resonance(N=5, c_xi=3000.0)
+    assert mbc.resolve({}, model=m) == {**mbc.DEFAULTS, "N": 5, "c_xi": 3000.0}
+    assert mbc.resolve({"Omega": 20.0}, model=m)["Omega"] == 20.0
+    A, B = mbc.first_order_matrices(0.1, model=m)
+    assert A.shape == (14, 14) and B.shape == (14, 1)
+    with pytest.raises(rotortrim.InputError, match="N >= 3"):
+        mbc.resolve({"N": 2}, need_mbc=True)

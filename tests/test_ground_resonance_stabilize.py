@@ -19,8 +19,12 @@ import pytest
 import rotortrim
 from rotortrim import mbc
 from rotortrim.riccati import observer_gain
-from rotortrim.stabilize import DEFAULT_SCALES, GR_REFERENCE_ANGLE, observer_weights
+from rotortrim.stabilize import observer_weights
 from scipy.optimize import linear_sum_assignment
+
+#: The reference angle of the ground-resonance defaults (docs/ground_resonance.md §7): the size of
+#: the default roll step and the angle reference of its Riccati scaling, rad.
+GR_REFERENCE_ANGLE = float(np.radians(1.0))
 
 
 def run(*args, check=True):
@@ -123,10 +127,10 @@ def test_no_control_grows_at_the_floquet_rate(free):
 
 
 def test_default_weights_are_the_documented_scaling():
+    """The scales the model declares (crates/rotor_core/src/models/ground_resonance.rs)."""
     model = rotortrim.models.ground_resonance()
-    entry = DEFAULT_SCALES["ground-resonance"]
-    sx = entry["state_scale"](model)
-    su = entry["control_scale"](model)
+    sx = model.state_scales
+    su = model.control_scales
     p = model.parameters
     assert np.allclose(sx[:6], GR_REFERENCE_ANGLE)
     assert np.allclose(sx[6:], GR_REFERENCE_ANGLE * p["Omega"])
@@ -141,7 +145,7 @@ def test_default_weights_are_the_documented_scaling():
 
 
 def test_other_models_keep_the_unscaled_observer_weights():
-    """No DEFAULT_SCALES entry: Q_o = Q = 1 and R_o = 1 (mean of Q on the measured states)."""
+    """No declared scales: Q_o = Q = 1 and R_o = 1 (mean of Q on the measured states)."""
     m = rotortrim.models.get("flap", gamma=50.0, mu=1.0)
     res = rotortrim.stabilize(m, x0=[0.05, 0.0], periods=15, measure=["beta"])
     C = np.array([[1.0, 0.0]])

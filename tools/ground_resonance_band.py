@@ -8,9 +8,8 @@ Prints, at the defaults of docs/models.md §2 (override with ``--set name=value`
 * the multiblade eigenvalues with their mode labels (all dampers working) and the Deutsch
   criterion numbers.
 
-The monodromy comes from the NumPy RK4 reference of ``rotortrim.mbc`` (``--backend numpy``,
-default) or from the Rust model through ``rotortrim.floquet`` (``--backend rotortrim``);
-``--backend both`` runs both and prints the largest difference of the spectral radii.
+The monodromy comes from the Rust model through ``rotortrim.mbc`` (``rotortrim.floquet``; the
+NumPy RK4 that once served here is the test oracle ``tests/gr_oracle.py``).
 
     python tools/ground_resonance_band.py [--lo 5] [--hi 60] [--n-scan 56] [--tol 1e-5]
 """
@@ -20,34 +19,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
-
-try:
-    from rotortrim import mbc
-except ImportError:  # the compiled core is not built: use the pure-NumPy module directly
-    import importlib.util
-    import types
-
-    _src = Path(__file__).resolve().parents[1] / "python" / "rotortrim"
-    _pkg = types.ModuleType("rotortrim")
-    _pkg.__path__ = [str(_src)]
-    sys.modules["rotortrim"] = _pkg
-    for _name in ("errors", "mbc"):
-        _spec = importlib.util.spec_from_file_location(f"rotortrim.{_name}", _src / f"{_name}.py")
-        _mod = importlib.util.module_from_spec(_spec)
-        sys.modules[f"rotortrim.{_name}"] = _mod
-        _spec.loader.exec_module(_mod)
-    mbc = sys.modules["rotortrim.mbc"]
-
-
-def rust_multipliers(**params) -> np.ndarray:
-    """Multipliers over one revolution from the Rust model and the project's Floquet analysis."""
-    import rotortrim
-
-    model = rotortrim.models.get("ground-resonance", **params)
-    return rotortrim.floquet(model).multipliers
+from rotortrim import mbc, models
 
 
 def main(argv=None) -> int:
@@ -58,7 +32,6 @@ def main(argv=None) -> int:
     ap.add_argument("--hi", type=float, default=60.0, help="highest Ω of the scan, rad/s")
     ap.add_argument("--n-scan", type=int, default=56, help="scan points")
     ap.add_argument("--tol", type=float, default=1e-5, help="bisection tolerance, rad/s")
-    ap.add_argument("--backend", choices=["numpy", "rotortrim", "both"], default="numpy")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--json", action="store_true", help="print the results as JSON")
     args = ap.parse_args(argv)
@@ -67,27 +40,17 @@ def main(argv=None) -> int:
         name, value = item.split("=", 1)
         params[name] = float(value)
     params.pop("Omega", None)
-    floq = rust_multipliers if args.backend == "rotortrim" else None
+    base = models.ground_resonance(**params)
 
-    out: dict = {"params": {**mbc.DEFAULTS, **params}, "backend": args.backend}
+    out: dict = {"params": mbc.resolve({}, model=base)}
     for label, inop in (("one_damper_off", params.get("inoperative", 1) or 1), ("all_working", 0)):
-        p = {**params, "inoperative": inop}
-        band = mbc.instability_band(args.lo, args.hi, args.n_scan, args.tol, floquet=floq, **p)
+        p = {"inoperative": inop}
+        band = mbc.instability_band(args.lo, args.hi, args.n_scan, args.tol, model=base, **p)
         out[label] = {
             "inoperative": int(inop),
             "bands": [[float(a), float(b)] for a, b in band["bands"]],
-            "rho_27": mbc.spectral_radius(floq, Omega=27.0, **p),
+            "rho_27": mbc.spectral_radius(model=base, Omega=27.0, **p),
         }
-        if args.backend == "both":
-            oms = np.linspace(args.lo, args.hi, 12)
-            diff = max(
-                abs(
-                    mbc.spectral_radius(None, Omega=o, **p)
-                    - mbc.spectral_radius(rust_multipliers, Omega=o, **p)
-                )
-                for o in oms
-            )
-            out[label]["max_rho_difference_numpy_vs_rust"] = float(diff)
 
     mm = mbc.multiblade_model(**{**params, "Omega": 27.0})
     lam, vec = np.linalg.eig(mm.A)
@@ -104,10 +67,7 @@ def main(argv=None) -> int:
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
-    print(
-        f"backend: {args.backend}; scan Ω in [{args.lo}, {args.hi}] rad/s, {args.n_scan} points, "
-        f"edges to {args.tol} rad/s"
-    )
+    print(f"scan Ω in [{args.lo}, {args.hi}] rad/s, {args.n_scan} points, edges to {args.tol} rad/s")
     for label in ("one_damper_off", "all_working"):
         r = out[label]
         bands = ", ".join(f"{a:.4f} .. {b:.4f} rad/s" for a, b in r["bands"]) or "none"
@@ -115,9 +75,6 @@ def main(argv=None) -> int:
             f"{label:>15} (inoperative={r['inoperative']}): unstable band(s) {bands}; "
             f"max |μ| at 27 rad/s = {r['rho_27']:.6f}"
         )
-        if "max_rho_difference_numpy_vs_rust" in r:
-            diff = r["max_rho_difference_numpy_vs_rust"]
-            print(f"{'':>15} NumPy vs Rust spectral radius, max difference {diff:.2e}")
     print("multiblade eigenvalues at 27 rad/s, all dampers working (1/s):")
     for m in out["modes_27_all_working"]:
         print(f"  {m['label']:<18} {m['eigenvalue'][0]:9.4f} {m['eigenvalue'][1]:+9.4f}i")

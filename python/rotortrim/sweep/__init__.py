@@ -1,0 +1,59 @@
+"""Parameter sweeps and stability maps: many trims or Floquet analyses over a grid of parameters,
+in parallel on one machine or on a Dask cluster, each result written to disk as it finishes.
+
+>>> import rotortrim
+>>> res = rotortrim.sweep("flap", {"mu": [0.0, 0.1, 0.2]}, task="trim", workers=1)
+>>> [round(r["mu"], 1) for r in res.rows], all(r["converged"] for r in res.rows)
+([0.0, 0.1, 0.2], True)
+
+The package follows the data path:
+
+========================  ===================================================================
+module                    holds
+========================  ===================================================================
+``grid``                  the swept model and its fixed parameters, the grid, ``--grid`` and
+                          ``--set``, the chains of continuation
+``tasks``                 one case: the model rebuilt, trim / floquet / stabilize, its row
+``backends``              where cases run: this process, a process pool, a Dask cluster
+``store``                 the sweep file: appended rows, resume, reading back
+``table``                 :class:`SweepResult` and the text form of its values
+``bands``                 the band maths (where a column exceeds a level), also for plots
+``progress``              the progress bar
+``run``                   :func:`sweep`, the driver
+``commands``              ``rotortrim sweep`` and ``rotortrim plot-sweep``
+========================  ===================================================================
+
+Design
+------
+* **Cases and chains.** The grid is the product of the swept values (first parameter slowest).
+  With ``warm_start`` the cases are strung into *chains*, the lines of the grid along one
+  parameter (``continuation``, default the first): each case of a chain starts from its
+  converged predecessor's controls and periodic orbit. Chains run in parallel, the cases of a
+  chain one after another; when there are fewer lines than workers, lines are cut into
+  contiguous segments so that every worker has one (each segment's first case starts cold).
+* **Scheduling.** The driver in the calling process submits the first case of every chain and,
+  as each case comes back, writes its row and submits the chain's next case with the warm
+  state. The same loop serves the local process pool (``concurrent.futures``, ``spawn``
+  context) and a ``dask.distributed`` client.
+* **Losing nothing.** Only the calling process writes the file: one CSV line per finished case,
+  flushed and ``fsync``'d, so a kill loses at most the cases in flight. ``resume=True`` cuts a
+  truncated last line, keys the finished rows by their swept parameter values and skips them.
+* **Failures are rows.** Any exception in a case (a bad parameter value, a diverging simulation,
+  a trim that does not converge, a worker process that dies) becomes a row with ``converged``
+  False and the one-line ``error``; the sweep goes on.
+"""
+
+from __future__ import annotations
+
+from .bands import band_scan
+from .commands import cmd_plot_sweep, cmd_sweep, print_summary
+from .grid import parse_grid
+from .run import sweep
+from .store import read_sweep
+from .table import SweepResult
+
+#: Deprecated private name of :func:`rotortrim.sweep.bands.band_scan` (plotting used it).
+_band_scan = band_scan
+
+__all__ = ["SweepResult", "band_scan", "cmd_plot_sweep", "cmd_sweep", "parse_grid",
+           "print_summary", "read_sweep", "sweep"]

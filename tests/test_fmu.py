@@ -1,0 +1,177 @@
+"""Issue 12 case d: an FMI 2.0 co-simulation FMU compiled here from tests/fmu/delayed_blade.c
+(the delayed-inflow blade of examples/05 with its own RK4, history buffer and get/set FMU state)
+with the FMI headers fmpy ships and the system C compiler, driven through
+rotortrim.fmu.FMUSimulator and compared with the Python version of the same blade."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import pickle
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy", reason="fmpy is not installed (pip install 'rotortrim[fmu]')")
+
+from rotortrim.errors import DimensionError, InputError, ParameterError  # noqa: E402
+from rotortrim.fmu import FMUError, FMUSimulator  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / "tests" / "fmu"
+CC = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+
+
+def _load(name, path):
+    spec = importlib.util.spec_from_file_location(name, ROOT / path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+ex = _load("delayed_inflow_blade", "examples/05_delayed_inflow_blade.py")
+hb = _load("delayed_blade_harmonic_balance", "tools/delayed_blade_harmonic_balance.py")
+
+CONTROLS = ["theta0", "theta_s", "theta_c"]
+CONSTRAINTS = ["int_beta", "int_2beta_cos", "int_2beta_sin"]
+
+
+@pytest.fixture(scope="module")
+def fmu_path(tmp_path_factory):
+    if CC is None:
+        pytest.skip("no C compiler (cc, gcc or clang) on PATH: cannot build the test FMU")
+    if sys.platform.startswith("win"):
+        pytest.skip("building the test FMU is scripted for POSIX compilers only")
+    include = Path(fmpy.__file__).parent / "c-code"
+    assert (include / "fmi2Functions.h").is_file(), f"fmpy ships no FMI 2.0 headers in {include}"
+    work = tmp_path_factory.mktemp("fmu")
+    binaries = work / "binaries" / fmpy.platform
+    binaries.mkdir(parents=True)
+    lib = binaries / ("delayed_blade" + fmpy.sharedLibraryExtension)
+    cmd = [CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC",
+           f"-I{include}", str(SRC / "delayed_blade.c"), "-o", str(lib), "-lm"]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0, f"{' '.join(cmd)}\n{r.stdout}\n{r.stderr}"
+    path = work / "delayed_blade.fmu"
+    with zipfile.ZipFile(path, "w") as z:
+        z.write(SRC / "modelDescription.xml", "modelDescription.xml")
+        z.write(lib, f"binaries/{fmpy.platform}/{lib.name}")
+    return path
+
+
+def _fmu(path, k_lambda=0.5, n=256, outputs=("beta", "beta_dot"), **kw):
+    kw.setdefault("constraints", CONSTRAINTS)
+    kw.setdefault("targets", ex.TARGETS)
+    return FMUSimulator(path, controls=CONTROLS, outputs=list(outputs), period=2 * math.pi,
+                        parameters={"k_lambda": k_lambda, "steps_per_period": n}, **kw)
+
+
+def test_the_fmu_validates(fmu_path):
+    """fmpy's own checks of the model description (schema, structure) find nothing."""
+    md = fmpy.read_model_description(str(fmu_path), validate=True)
+    assert md.coSimulation.canGetAndSetFMUstate and md.fmiVersion == "2.0"
+
+
+@pytest.mark.parametrize("k_lambda", [0.5, 0.8])
+def test_fmu_matches_the_python_blade(fmu_path, k_lambda, rng):
+    """The same controls, period after period, give the same g and y as the Python simulator
+    (same algorithm, two languages) to 1e-10, for the stable and the unstable blade."""
+    py = ex.DelayedInflowBlade(k_lambda)
+    with _fmu(fmu_path, k_lambda) as fm:
+        assert fm.control_names == py.control_names and fm.output_names == py.output_names
+        np.testing.assert_array_equal(fm.targets, py.targets)
+        assert fm.period == py.period
+        worst = 0.0
+        for _ in range(12):
+            theta = hb.trim(k_lambda=k_lambda) + rng.normal(scale=0.02, size=3)
+            (g1, y1), (g2, y2) = py.advance(theta), fm.advance(theta)
+            worst = max(worst, np.abs(g1 - g2).max(), np.abs(y1 - y2).max())
+            assert np.abs(g1).max() > 1e-3  # the blade moves: the comparison is not 0 = 0
+    assert worst < 1e-10, worst
+
+
+def test_fmu_flown_with_the_harmonic_balance_trim_meets_the_targets(fmu_path):
+    theta = hb.trim(k_lambda=0.5)
+    with _fmu(fmu_path, 0.5) as fm:
+        for _ in range(120):
+            g, y = fm.advance(theta)
+    assert np.abs(g - ex.TARGETS).max() < 1e-8
+    np.testing.assert_allclose(y, hb.evaluate(hb.periodic_orbit(theta, k_lambda=0.5), 0.0), atol=1e-8)
+
+
+def test_save_restore_repeats_exactly(fmu_path):
+    """Restoring a saved state (history buffer included) repeats the same periods bit for bit,
+    in the same instance and, through a pickled token, in a second instance."""
+    theta = np.array([0.18, -0.1, 0.02])
+    with _fmu(fmu_path, 0.8) as fm, _fmu(fmu_path, 0.8) as other:
+        assert callable(getattr(fm, "save", None)) and callable(getattr(fm, "restore", None))
+        fm.advance(theta)
+        token = fm.save()
+        first = [fm.advance(theta) for _ in range(3)]
+        fm.advance(2 * theta)  # move away, then back
+        fm.restore(token)
+        assert fm.time == token.time
+        again = [fm.advance(theta) for _ in range(3)]
+        other.restore(pickle.loads(pickle.dumps(token)))
+        third = [other.advance(theta) for _ in range(3)]
+    for (g1, y1), (g2, y2), (g3, y3) in zip(first, again, third):
+        np.testing.assert_array_equal(g1, g2)
+        np.testing.assert_array_equal(y1, y2)
+        np.testing.assert_array_equal(g1, g3)
+        np.testing.assert_array_equal(y1, y3)
+
+
+def test_sampled_constraints_converge_at_second_order(fmu_path):
+    """constraint_kind="sample" (the adapter's trapezoidal rule on the sampled integrands) tends
+    to the FMU's own integrals as (T/substeps)²."""
+    theta = hb.trim(k_lambda=0.5)
+    with _fmu(fmu_path) as fm:
+        ref, _ = fm.advance(theta)
+    # The integrands themselves are not FMU outputs; β is, and mean β is the first constraint.
+    errs = []
+    for substeps in (16, 32):
+        with _fmu(fmu_path, constraints=["beta"], targets=[0.05], constraint_kind="sample",
+                  substeps=substeps) as fm:
+            g, _ = fm.advance(theta)
+        errs.append(abs(g[0] - ref[0]))
+    assert 3.0 < errs[0] / errs[1] < 5.0, errs
+
+
+def test_bad_input_is_named(fmu_path):
+    with pytest.raises(ParameterError, match="theta_x"):
+        FMUSimulator(fmu_path, controls=["theta_x"], constraints=CONSTRAINTS, period=1.0)
+    with pytest.raises(ParameterError, match="causality"):
+        FMUSimulator(fmu_path, controls=["beta"], constraints=CONSTRAINTS, period=1.0)
+    with pytest.raises(InputError, match="period"):
+        FMUSimulator(fmu_path, controls=CONTROLS, constraints=CONSTRAINTS, period=-1.0)
+    with pytest.raises(DimensionError, match="targets"):
+        FMUSimulator(fmu_path, controls=CONTROLS, constraints=CONSTRAINTS, period=1.0, targets=[0, 0])
+    with pytest.raises(InputError, match="does not exist"):
+        FMUSimulator(fmu_path.with_name("missing.fmu"), controls=CONTROLS, constraints=[], period=1.0)
+    with _fmu(fmu_path) as fm:
+        with pytest.raises(DimensionError, match="controls"):
+            fm.advance([0.1, 0.0])
+        with pytest.raises(InputError, match="finite"):
+            fm.advance([np.nan, 0.0, 0.0])
+    # A period that is not a whole number of the FMU's internal steps: the FMU refuses the step.
+    with FMUSimulator(fmu_path, controls=CONTROLS, constraints=CONSTRAINTS, period=1.0) as fm:
+        with pytest.raises(FMUError, match="doStep"):
+            fm.advance([0.1, 0.0, 0.0])
+    fm.close()  # idempotent
+    with pytest.raises(InputError, match="closed"):
+        fm.advance([0.1, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("k_lambda", [0.5, 0.8])
+def test_black_box_trim_of_the_fmu_matches_harmonic_balance(fmu_path, k_lambda):
+    """Issue 12 case d: the trim through the FMU gives the harmonic-balance controls (and so the
+    Python version's) within 1e-6 rad."""
+    blackbox = pytest.importorskip("rotortrim.blackbox", reason="rotortrim.blackbox is not built yet")
+    with _fmu(fmu_path, k_lambda) as fm:
+        res = blackbox.trim_black_box(fm)
+    np.testing.assert_allclose(res.controls, hb.trim(k_lambda=k_lambda), atol=1e-6)

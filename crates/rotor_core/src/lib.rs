@@ -20,6 +20,7 @@ pub mod discrete;
 pub mod error;
 pub mod dual;
 pub mod floquet;
+pub mod identify;
 pub mod integrate;
 pub mod jacobian;
 pub mod linalg;
@@ -29,4 +30,4 @@ pub mod place;
 pub mod riccati;
 
 pub use error::{Error, ModelError, Result};
-pub use model::{Model, ParamSpec, Params};
+pub use model::{Model, ModelSpec, ParamSpec, Params};

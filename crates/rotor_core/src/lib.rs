@@ -30,4 +30,4 @@ pub mod place;
 pub mod riccati;
 
 pub use error::{Error, ModelError, Result};
-pub use model::{Model, ModelSpec, ParamSpec, Params};
+pub use model::{Model, ParamSpec, Params};

@@ -1,7 +1,8 @@
-"""Issue 12 case d: an FMI 2.0 co-simulation FMU compiled here from tests/fmu/delayed_blade.c
-(the delayed-inflow blade of examples/05 with its own RK4, history buffer and get/set FMU state)
-with the FMI headers fmpy ships and the system C compiler, driven through
-rotortrim.fmu.FMUSimulator and compared with the Python version of the same blade."""
+"""Issue 12 case d: FMI 2.0 and 3.0 co-simulation FMUs compiled here from tests/fmu/ (the
+delayed-inflow blade of examples/05 with its own RK4, history buffer and get/set FMU state, in
+blade_core.h; delayed_blade.c and delayed_blade_fmi3.c the two FMI wrappers) with the FMI headers
+fmpy ships and the system C compiler, driven through rotortrim.fmu.FMUSimulator and compared
+with the Python version of the same blade."""
 
 from __future__ import annotations
 
@@ -41,26 +42,33 @@ CONTROLS = ["theta0", "theta_s", "theta_c"]
 CONSTRAINTS = ["int_beta", "int_2beta_cos", "int_2beta_sin"]
 
 
-@pytest.fixture(scope="module")
-def fmu_path(tmp_path_factory):
+# FMI version: (C source, directory of modelDescription.xml, binaries folder name)
+BUILDS = {"2.0": ("delayed_blade.c", SRC, fmpy.platform),
+          "3.0": ("delayed_blade_fmi3.c", SRC / "fmi3", fmpy.platform_tuple)}
+
+
+@pytest.fixture(scope="module", params=sorted(BUILDS), ids=lambda v: f"fmi{v}")
+def fmu_path(request, tmp_path_factory):
     if CC is None:
         pytest.skip("no C compiler (cc, gcc or clang) on PATH: cannot build the test FMU")
     if sys.platform.startswith("win"):
         pytest.skip("building the test FMU is scripted for POSIX compilers only")
+    source, md_dir, platform = BUILDS[request.param]
     include = Path(fmpy.__file__).parent / "c-code"
-    assert (include / "fmi2Functions.h").is_file(), f"fmpy ships no FMI 2.0 headers in {include}"
-    work = tmp_path_factory.mktemp("fmu")
-    binaries = work / "binaries" / fmpy.platform
+    header = f"fmi{request.param[0]}Functions.h"
+    assert (include / header).is_file(), f"fmpy ships no {header} in {include}"
+    work = tmp_path_factory.mktemp(f"fmu{request.param[0]}")
+    binaries = work / "binaries" / platform
     binaries.mkdir(parents=True)
     lib = binaries / ("delayed_blade" + fmpy.sharedLibraryExtension)
     cmd = [CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC",
-           f"-I{include}", str(SRC / "delayed_blade.c"), "-o", str(lib), "-lm"]
+           f"-I{include}", str(SRC / source), "-o", str(lib), "-lm"]
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, f"{' '.join(cmd)}\n{r.stdout}\n{r.stderr}"
     path = work / "delayed_blade.fmu"
     with zipfile.ZipFile(path, "w") as z:
-        z.write(SRC / "modelDescription.xml", "modelDescription.xml")
-        z.write(lib, f"binaries/{fmpy.platform}/{lib.name}")
+        z.write(md_dir / "modelDescription.xml", "modelDescription.xml")
+        z.write(lib, f"binaries/{platform}/{lib.name}")
     return path
 
 
@@ -74,7 +82,9 @@ def _fmu(path, k_lambda=0.5, n=256, outputs=("beta", "beta_dot"), **kw):
 def test_the_fmu_validates(fmu_path):
     """fmpy's own checks of the model description (schema, structure) find nothing."""
     md = fmpy.read_model_description(str(fmu_path), validate=True)
-    assert md.coSimulation.canGetAndSetFMUstate and md.fmiVersion == "2.0"
+    assert md.coSimulation.canGetAndSetFMUstate and md.fmiVersion in BUILDS
+    with _fmu(fmu_path) as fm:
+        assert fm.fmi_version == int(md.fmiVersion[0])
 
 
 @pytest.mark.parametrize("k_lambda", [0.5, 0.8])

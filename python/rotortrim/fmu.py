@@ -1,6 +1,6 @@
 """FMI co-simulation FMUs as black-box simulators (issue 12), through fmpy.
 
-``FMUSimulator`` wraps an FMI 2.0 co-simulation FMU in the ``Simulator`` interface: the library
+``FMUSimulator`` wraps an FMI 2.0 or 3.0 co-simulation FMU in the ``Simulator`` interface: the library
 sees the controls it sets, the constraint means over each period and a few outputs at the period's
 end, never the FMU's states. fmpy is an optional dependency (``pip install 'rotortrim[fmu]'``).
 
@@ -39,6 +39,7 @@ def _fmpy():
     try:
         import fmpy
         import fmpy.fmi2
+        import fmpy.fmi3
     except ImportError as exc:  # pragma: no cover - exercised only without the extra
         raise ImportError("FMUSimulator needs fmpy: pip install 'rotortrim[fmu]' (or fmpy>=0.3)") from exc
     return fmpy
@@ -65,9 +66,13 @@ class _Token:
         return (_Token, (self.time, self.data))
 
 
+REAL_TYPES = ("Real", "Float64")
+
+
 class FMUSimulator:
-    """An FMI 2.0 co-simulation FMU as a ``Simulator``: controls are FMU inputs held over each
-    period, constraints and outputs are FMU variables.
+    """An FMI 2.0 or 3.0 co-simulation FMU as a ``Simulator``: controls are FMU inputs held over
+    each period, constraints and outputs are FMU variables (scalar Real in FMI 2.0, Float64 in
+    FMI 3.0).
 
     Parameters
     ----------
@@ -96,11 +101,13 @@ class FMUSimulator:
 
     Notes
     -----
-    ``save()`` and ``restore()`` exist only when the FMU declares ``canGetAndSetFMUstate``; a
-    token is the serialized state when it also declares ``canSerializeFMUstate`` (then it
-    pickles). One instance is one FMU instance: calls are serialized by a lock, so experiments
-    run in parallel only across several ``FMUSimulator`` of the same file. Call ``close()`` (or
-    use it in a ``with`` block) to free the instance and its extracted files.
+    ``save()`` and ``restore()`` exist only when the FMU declares ``canGetAndSetFMUstate``
+    (``canGetAndSetFMUState`` in FMI 3.0); a token is the serialized state when it also declares
+    ``canSerializeFMUstate`` (then it pickles). FMI 3.0 FMUs are instantiated without event mode
+    or early return; a step that asks for either is an error. One instance is one FMU instance:
+    calls are serialized by a lock, so experiments run in parallel only across several
+    ``FMUSimulator`` of the same file (a serialized token restores into any of them). Call
+    ``close()`` (or use it in a ``with`` block) to free the instance and its extracted files.
     """
 
     def __init__(self, path, controls: Sequence[str], constraints: Sequence[str],
@@ -121,9 +128,11 @@ class FMUSimulator:
             md = fmpy.read_model_description(str(path))
         except Exception as exc:
             raise InputError(f"{str(path)!r} is not a readable FMU: {exc}") from exc
-        if not str(md.fmiVersion).startswith("2."):
+        version = str(md.fmiVersion).split(".")[0]
+        if version not in ("2", "3"):
             raise InputError(f"{path.name}: FMI version {md.fmiVersion} is not supported "
-                             "(FMUSimulator handles FMI 2.0 co-simulation FMUs)")
+                             "(FMUSimulator handles FMI 2.0 and 3.0 co-simulation FMUs)")
+        self.fmi_version = int(version)
         if md.coSimulation is None:
             raise InputError(f"{path.name} has no co-simulation interface (model exchange only)")
         variables = {v.name: v for v in md.modelVariables}
@@ -134,12 +143,14 @@ class FMUSimulator:
             for n in names:
                 v = variables.get(n)
                 if v is None:
-                    valid = sorted(k for k, w in variables.items() if w.type == "Real"
+                    valid = sorted(k for k, w in variables.items() if w.type in REAL_TYPES
                                    and (causalities is None or w.causality in causalities))
                     raise ParameterError(f"{what} {n!r} is not a variable of {path.name}; "
-                                         f"valid Real ones: {valid}")
-                if v.type != "Real":
-                    raise ParameterError(f"{what} {n!r} of {path.name} is {v.type}, not Real")
+                                         f"valid real ones: {valid}")
+                if v.type not in REAL_TYPES or getattr(v, "dimensions", None):
+                    raise ParameterError(f"{what} {n!r} of {path.name} is {v.type}"
+                                         f"{' (an array)' if getattr(v, 'dimensions', None) else ''}, "
+                                         "not a scalar Real/Float64")
                 if causalities is not None and v.causality not in causalities:
                     raise ParameterError(f"{what} {n!r} of {path.name} has causality "
                                          f"{v.causality!r}; expected one of {causalities}")
@@ -168,33 +179,38 @@ class FMUSimulator:
 
         unzipdir = fmpy.extract(str(path))
         self._cleanup_dir = weakref.finalize(self, shutil.rmtree, unzipdir, True)
-        self._fmu = fmpy.fmi2.FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
-                                        modelIdentifier=md.coSimulation.modelIdentifier,
-                                        instanceName="rotortrim")
+        slave = fmpy.fmi2.FMU2Slave if self.fmi_version == 2 else fmpy.fmi3.FMU3Slave
+        self._fmu = slave(guid=md.guid, unzipDirectory=unzipdir,
+                          modelIdentifier=md.coSimulation.modelIdentifier, instanceName="rotortrim")
+        fmu = self._fmu
+        self._get_real, self._set_real = ((fmu.getReal, fmu.setReal) if self.fmi_version == 2
+                                          else (fmu.getFloat64, fmu.setFloat64))
         self._open = False
         with self._fmi("instantiate"):
-            self._fmu.instantiate()
+            fmu.instantiate()
         self._open = True
-        self._free = weakref.finalize(self, _free_instance, self._fmu, self._tokens)
-        with self._fmi("setupExperiment"):
-            self._fmu.setupExperiment(startTime=self.time)
+        self._free = weakref.finalize(self, _free_instance, fmu, self._tokens)
+        if self.fmi_version == 2:
+            with self._fmi("setupExperiment"):
+                fmu.setupExperiment(startTime=self.time)
         for name, value in (parameters or {}).items():
             v = variables.get(name)
             if v is None:
                 raise ParameterError(f"parameter {name!r} is not a variable of {path.name}; "
                                      f"valid: {sorted(variables)}")
-            setter = {"Real": self._fmu.setReal, "Integer": self._fmu.setInteger,
-                      "Boolean": self._fmu.setBoolean, "String": self._fmu.setString}.get(v.type)
+            setter, cast = _setter(fmu, self.fmi_version, v.type)
             if setter is None:
                 raise ParameterError(f"parameter {name!r} of {path.name} has type {v.type}, which "
                                      "FMUSimulator cannot set")
-            cast = {"Real": float, "Integer": int, "Boolean": bool, "String": str}[v.type]
             with self._fmi(f"set {name}"):
                 setter([v.valueReference], [cast(value)])
         with self._fmi("enterInitializationMode"):
-            self._fmu.enterInitializationMode()
+            if self.fmi_version == 2:
+                fmu.enterInitializationMode()
+            else:
+                fmu.enterInitializationMode(startTime=self.time)
         with self._fmi("exitInitializationMode"):
-            self._fmu.exitInitializationMode()
+            fmu.exitInitializationMode()
         cs = md.coSimulation
         self.can_serialize = bool(cs.canSerializeFMUstate)
         if cs.canGetAndSetFMUstate:
@@ -228,28 +244,32 @@ class FMUSimulator:
         with self._lock:
             self._check_open()
             fmu, dt, t0 = self._fmu, self.period / self.substeps, self.time
-            with self._fmi("setReal (controls)"):
-                fmu.setReal(self._u, list(u))
+            with self._fmi("set (controls)"):
+                self._set_real(self._u, list(u))
             kind = self.constraint_kind
             if self._g and kind in ("integral", "sample"):
-                with self._fmi("getReal (constraints)"):
-                    g0 = np.array(fmu.getReal(self._g))
+                with self._fmi("get (constraints)"):
+                    g0 = np.array(self._get_real(self._g))
                 acc = 0.5 * g0 if kind == "sample" else None
             for j in range(self.substeps):
                 t = t0 + j * dt
                 try:
-                    fmu.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
+                    r = fmu.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
+                    if self.fmi_version == 3 and any(r[:3]):
+                        raise RuntimeError("it asked for event handling, termination or returned "
+                                           f"early (eventHandlingNeeded, terminateSimulation, "
+                                           f"earlyReturn = {r[:3]}), which FMUSimulator does not do")
                 except Exception as exc:
                     self.time = t
                     raise FMUError(f"{self._name()}: doStep from t = {t} by {dt} failed ({exc}); "
                                    "its state is now undefined (restore a saved one)") from exc
                 if self._g and kind == "sample":
-                    with self._fmi("getReal (constraints)"):
-                        gj = np.array(fmu.getReal(self._g))
+                    with self._fmi("get (constraints)"):
+                        gj = np.array(self._get_real(self._g))
                     acc = acc + (gj if j < self.substeps - 1 else 0.5 * gj)
             self.time = t0 + self.period
-            with self._fmi("getReal (constraints, outputs)"):
-                vals = np.array(fmu.getReal(self._g + self._y)) if (self._g or self._y) else np.zeros(0)
+            with self._fmi("get (constraints, outputs)"):
+                vals = np.array(self._get_real(self._g + self._y)) if (self._g or self._y) else np.zeros(0)
             c = len(self._g)
             gend, y = vals[:c], vals[c:]
             if not c:
@@ -266,18 +286,18 @@ class FMUSimulator:
         return g, y
 
     def _save(self):
-        """The FMU state now (fmi2GetFMUstate, serialized when the FMU can), with the time."""
+        """The FMU state now (get FMU state, serialized when the FMU can), with the time."""
         with self._lock:
             self._check_open()
-            with self._fmi("getFMUstate"):
-                state = self._fmu.getFMUstate()
+            with self._fmi("getFMUState"):
+                state = self._fmu.getFMUState()
             if self.can_serialize:
                 try:
-                    with self._fmi("serializeFMUstate"):
-                        data = self._fmu.serializeFMUstate(state)
+                    with self._fmi("serializeFMUState"):
+                        data = self._fmu.serializeFMUState(state)
                 finally:
-                    with self._fmi("freeFMUstate"):
-                        self._fmu.freeFMUstate(state)
+                    with self._fmi("freeFMUState"):
+                        self._fmu.freeFMUState(state)
                 return _Token(self.time, data=data)
             token = _Token(self.time, handle=state)
             self._tokens[:] = [f for f in self._tokens if f.alive]
@@ -292,19 +312,19 @@ class FMUSimulator:
         with self._lock:
             self._check_open()
             if token.data is not None:
-                with self._fmi("deSerializeFMUstate"):
-                    state = self._fmu.deSerializeFMUstate(token.data)
+                with self._fmi("deserializeFMUState"):
+                    state = self._fmu.deserializeFMUState(token.data)
                 try:
-                    with self._fmi("setFMUstate"):
-                        self._fmu.setFMUstate(state)
+                    with self._fmi("setFMUState"):
+                        self._fmu.setFMUState(state)
                 finally:
-                    with self._fmi("freeFMUstate"):
-                        self._fmu.freeFMUstate(state)
+                    with self._fmi("freeFMUState"):
+                        self._fmu.freeFMUState(state)
             else:
                 if token.handle is None:
                     raise InputError("restore: this token's FMU state was freed")
-                with self._fmi("setFMUstate"):
-                    self._fmu.setFMUstate(token.handle)
+                with self._fmi("setFMUState"):
+                    self._fmu.setFMUState(token.handle)
             self.time = token.time
 
     def _check_open(self):
@@ -349,9 +369,23 @@ class _FMICall:
         return False
 
 
+def _setter(fmu, version, typ):
+    """(setter, cast) for a variable of FMI type ``typ``, or (None, None)."""
+    if version == 2:
+        name, cast = {"Real": ("setReal", float), "Integer": ("setInteger", int),
+                      "Enumeration": ("setInteger", int), "Boolean": ("setBoolean", bool),
+                      "String": ("setString", str)}.get(typ, (None, None))
+    else:
+        cast = (float if typ.startswith("Float") else int if "Int" in typ or typ == "Enumeration"
+                else bool if typ == "Boolean" else str if typ == "String" else None)
+        name = "setInt64" if typ == "Enumeration" else f"set{typ}"
+    setter = getattr(fmu, name, None) if name and cast else None
+    return setter, cast
+
+
 def _free_state(fmu, state):
     try:
-        fmu.freeFMUstate(state)
+        fmu.freeFMUState(state)
     except Exception:  # the instance may be gone already; nothing left to free
         pass
 

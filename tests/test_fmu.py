@@ -136,6 +136,27 @@ def test_save_restore_repeats_exactly(fmu_path):
         np.testing.assert_array_equal(y1, y3)
 
 
+def test_clone_and_pickle_carry_the_state(fmu_path):
+    """clone() and a pickle round trip (what a Dask worker receives) continue from the same
+    state, history buffer and time included, as the original does."""
+    theta = np.array([0.2, -0.1, 0.03])
+    with _fmu(fmu_path, 0.8, outputs=["beta"]) as fm:
+        for _ in range(2):
+            fm.advance(theta)
+        twins = [fm.clone(), pickle.loads(pickle.dumps(fm))]
+        try:
+            expected = [fm.advance(theta) for _ in range(2)]
+            for twin in twins:
+                assert twin.output_names == ["beta"] and twin.time == fm.time - 2 * fm.period
+                for g, y in expected:
+                    g2, y2 = twin.advance(theta)
+                    np.testing.assert_array_equal(g, g2)
+                    np.testing.assert_array_equal(y, y2)
+        finally:
+            for twin in twins:
+                twin.close()
+
+
 def test_sampled_constraints_converge_at_second_order(fmu_path):
     """constraint_kind="sample" (the adapter's trapezoidal rule on the sampled integrands) tends
     to the FMU's own integrals as (T/substeps)²."""

@@ -115,6 +115,11 @@ class FMUSimulator:
                  constraint_kind: str = "integral", substeps: int = 1,
                  parameters: Mapping[str, float] | None = None, start_time: float = 0.0):
         fmpy = _fmpy()
+        self._args = dict(path=str(path), controls=list(controls), constraints=list(constraints),
+                          outputs=list(outputs), period=period,
+                          targets=None if targets is None else np.asarray(targets, float).tolist(),
+                          constraint_kind=constraint_kind, substeps=substeps,
+                          parameters=dict(parameters or {}), start_time=start_time)
         path = Path(path)
         if not path.is_file():
             raise InputError(f"FMU file {str(path)!r} does not exist")
@@ -342,6 +347,22 @@ class FMUSimulator:
                 self._free()
             self._cleanup_dir()
 
+    def clone(self):
+        """A new instance of the same FMU with the same settings, in this one's current state
+        (through a serialized FMU state): for experiments in parallel."""
+        return _rebuild(self._args, self._portable_token("clone"))
+
+    def __reduce__(self):
+        """Pickles (e.g. to a Dask worker that sees the same .fmu path) as its settings and its
+        serialized current state."""
+        return (_rebuild, (self._args, self._portable_token("pickle")))
+
+    def _portable_token(self, what):
+        if not (callable(getattr(self, "save", None)) and self.can_serialize):
+            raise TypeError(f"cannot {what} {self._name()}: it does not declare both "
+                            "canGetAndSetFMUstate and canSerializeFMUstate")
+        return self.save()
+
     def __enter__(self):
         return self
 
@@ -367,6 +388,12 @@ class _FMICall:
         if exc is not None and not isinstance(exc, RotortrimError):
             raise FMUError(f"{self.sim._name()}: {self.what} failed: {exc}") from exc
         return False
+
+
+def _rebuild(args, token):
+    sim = FMUSimulator(**args)
+    sim.restore(token)
+    return sim
 
 
 def _setter(fmu, version, typ):

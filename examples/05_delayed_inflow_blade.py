@@ -207,9 +207,10 @@ def main():
     if trim_black_box is not None:
         for k_lambda in (0.5, 0.8):
             res = trim_black_box(DelayedInflowBlade(k_lambda))
-            ref = hb.trim(k_lambda=k_lambda)
-            print(f"k_λ = {k_lambda}: black-box trim − harmonic balance: "
-                  f"{np.abs(np.asarray(res.controls) - ref).max():.2e} rad")
+            err = np.abs(np.asarray(res.controls) - hb.trim(k_lambda=k_lambda)).max()
+            print(f"k_λ = {k_lambda}: black-box trim − harmonic balance: {err:.2e} rad "
+                  f"({getattr(res, 'periods', '?')} periods)")
+            assert err < 1e-6, err
     print("ok")
 
 

@@ -27,8 +27,10 @@ def _cli(*args, timeout=120):
 
 
 def _data_rows(path) -> list[dict]:
+    """The data rows of a CSV sweep file (its first line, ``# rotortrim-sweep {settings}``, is a
+    comment)."""
     with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
+        return list(csv.DictReader(line for line in fh if not line.startswith("#")))
 
 
 # --------------------------------------------------------------------------------------------
@@ -129,20 +131,23 @@ def test_chains_run_in_parallel_and_give_the_serial_results():
 
 
 def test_a_failing_case_is_a_row_with_its_error_and_the_sweep_goes_on(tmp_path):
+    """γ = 0 (no aerodynamics) leaves the controls without effect: the trim's Riccati design
+    fails for that case alone. (An out-of-range value such as mu = 1.5 is refused up front:
+    tests/test_sweep_integrity.py.)"""
     out = tmp_path / "f.csv"
-    res = rotortrim.sweep("flap", {"mu": [0.1, 1.5, 0.2, 0.3]}, task="trim", workers=1,
+    res = rotortrim.sweep("flap", {"gamma": [5.0, 0.0, 5.5, 6.0]}, task="trim", workers=1,
                           out=out)
     assert len(res) == 4
     bad = res.rows[1]
-    assert bad["mu"] == 1.5 and bad["converged"] is False and "mu" in bad["error"]
+    assert bad["gamma"] == 0.0 and bad["converged"] is False and "RiccatiError" in bad["error"]
     assert bad["max_multiplier"] is None
     assert all(r["converged"] and r["error"] is None for i, r in enumerate(res) if i != 1)
     assert res.summary["failed"] == 1 and res.failed() == [bad]
     # the case after the failure warm-starts from the last converged one
     assert res.rows[2]["start"] == "warm"
     on_disk = rotortrim.read_sweep(out)
-    assert sorted(r["mu"] for r in on_disk) == [0.1, 0.2, 0.3, 1.5]
-    assert next(r for r in on_disk if r["mu"] == 1.5)["error"] == bad["error"]
+    assert sorted(r["gamma"] for r in on_disk) == [0.0, 5.0, 5.5, 6.0]
+    assert next(r for r in on_disk if r["gamma"] == 0.0)["error"] == bad["error"]
 
 
 def test_non_converged_and_bad_integer_cases_are_recorded():
@@ -167,7 +172,8 @@ def test_bad_sweeps_are_refused_up_front(tmp_path):
     with pytest.raises(InputError, match="unknown option"):
         rotortrim.sweep("flap", {"mu": [0.1]}, max_period=3)
     with pytest.raises(InputError, match="csv"):
-        rotortrim.sweep("flap", {"mu": [0.1]}, out=tmp_path / "x.parquet")
+        rotortrim.sweep("flap", {"mu": [0.1]}, out=tmp_path / "x.txt")
+    assert not (tmp_path / "x.txt").exists()
 
 
 # --------------------------------------------------------------------------------------------

@@ -15,7 +15,8 @@ module                    holds
                           ``--set``, the chains of continuation
 ``tasks``                 one case: the model rebuilt, trim / floquet / stabilize, its row
 ``backends``              where cases run: this process, a process pool, a Dask cluster
-``store``                 the sweep file: appended rows, resume, reading back
+``store``                 the sweep file: its lock, its settings, appended rows, resume,
+                          Parquet, reading back
 ``table``                 :class:`SweepResult` and the text form of its values
 ``bands``                 the band maths (where a column exceeds a level), also for plots
 ``progress``              the progress bar
@@ -35,9 +36,12 @@ Design
   as each case comes back, writes its row and submits the chain's next case with the warm
   state. The same loop serves the local process pool (``concurrent.futures``, ``spawn``
   context) and a ``dask.distributed`` client.
-* **Losing nothing.** Only the calling process writes the file: one CSV line per finished case,
-  flushed and ``fsync``'d, so a kill loses at most the cases in flight. ``resume=True`` cuts a
-  truncated last line, keys the finished rows by their swept parameter values and skips them.
+* **Losing nothing, mixing nothing.** Only the calling process writes the file, under an
+  exclusive lock for the whole run (a second writer gets :class:`SweepFileLocked`): one line per
+  finished case, flushed and ``fsync``'d, so a kill loses at most the cases in flight. The
+  settings that change results are recorded in the file; ``resume=True`` refuses other settings,
+  cuts a truncated last line, keys the finished rows by their swept parameter values and skips
+  them; ``retry_failed=True`` runs the failed ones again.
 * **Failures are rows.** Any exception in a case (a bad parameter value, a diverging simulation,
   a trim that does not converge, a worker process that dies) becomes a row with ``converged``
   False and the one-line ``error``; the sweep goes on.
@@ -49,11 +53,11 @@ from .bands import band_scan
 from .commands import cmd_plot_sweep, cmd_sweep, print_summary
 from .grid import parse_grid
 from .run import sweep
-from .store import read_sweep
+from .store import SweepFileLocked, read_sweep
 from .table import SweepResult
 
 #: Deprecated private name of :func:`rotortrim.sweep.bands.band_scan` (plotting used it).
 _band_scan = band_scan
 
-__all__ = ["SweepResult", "band_scan", "cmd_plot_sweep", "cmd_sweep", "parse_grid",
+__all__ = ["SweepFileLocked", "SweepResult", "band_scan", "cmd_plot_sweep", "cmd_sweep", "parse_grid",
            "print_summary", "read_sweep", "sweep"]

@@ -10,9 +10,26 @@ from .. import models
 from ..errors import InputError
 from ..plotting import plot_sweep
 from .grid import parse_grid, parse_set
-from .run import sweep
-from .store import read_sweep
+from .run import failed, sweep
+from .store import SweepFileLocked, read_sweep
 from .table import SweepResult
+
+#: Exit codes of ``rotortrim sweep``: every case converged; some failed or did not converge;
+#: bad input (raised, and mapped by cli.main); the sweep file cannot be used (locked by another
+#: sweep, a missing input, an unwritable folder, a full disk).
+EXIT_OK, EXIT_FAILED_CASES, EXIT_BAD_INPUT, EXIT_FILE = 0, 1, 2, 4
+
+
+def _file_error(exc: OSError, path) -> int:
+    if not isinstance(exc, SweepFileLocked) and exc.filename is None:
+        raise exc  # not about a file (e.g. a Dask scheduler that does not answer)
+    if isinstance(exc, SweepFileLocked):
+        msg = str(exc)
+    else:
+        where = exc.filename or path
+        msg = f"{where}: {exc.strerror or exc}"
+    print(f"rotortrim: error: {msg}", file=sys.stderr)
+    return EXIT_FILE
 
 
 def cmd_sweep(args) -> int:
@@ -37,16 +54,29 @@ def cmd_sweep(args) -> int:
         opts["max_periods"] = args.max_periods
     if args.method is not None:
         opts["method"] = args.method
-    res = sweep(model, grid, task=args.task, warm_start=not args.no_warm_start,
-                backend=args.backend, scheduler=args.scheduler, workers=args.workers,
-                out=args.out, resume=args.resume, progress=False if args.quiet else None,
-                compare_cold=args.compare_cold, **opts)
+    try:
+        folder = os.path.dirname(os.path.abspath(args.out))
+        os.makedirs(folder, exist_ok=True)
+        res = sweep(model, grid, task=args.task, warm_start=not args.no_warm_start,
+                    backend=args.backend, scheduler=args.scheduler, workers=args.workers,
+                    out=args.out, resume=args.resume,
+                    retry_failed=getattr(args, "retry_failed", False),
+                    progress=False if args.quiet else None, compare_cold=args.compare_cold,
+                    **opts)
+    except OSError as exc:  # the file cannot be used: locked, unwritable, disk full
+        return _file_error(exc, args.out)
     try:
         print_summary(res, sys.stdout)
         sys.stdout.flush()
     except BrokenPipeError:  # e.g. `| head`: the rows are safe in the file
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-    return 0
+    bad = [r for r in res.rows if failed(r)]
+    if bad:
+        print(f"rotortrim: {len(bad)} of {len(res.rows)} case(s) failed or did not converge (see "
+              f"the error column of {res.out}); run them again with --retry-failed",
+              file=sys.stderr)
+        return EXIT_FAILED_CASES
+    return EXIT_OK
 
 
 def print_summary(res: SweepResult, fh) -> None:
@@ -81,14 +111,14 @@ def print_summary(res: SweepResult, fh) -> None:
             print(f"unstable (max|Λ| > 1, edges interpolated): {txt}", file=fh)
         else:
             print("no multiplier outside the unit circle on this grid", file=fh)
-    if res.failed():
-        print(f"rotortrim: {len(res.failed())} case(s) failed; see the error column",
-              file=sys.stderr)
 
 
 def cmd_plot_sweep(args) -> int:
     """``rotortrim plot-sweep FILE``: a line plot or heat map of a sweep file."""
-    res = read_sweep(args.file)
+    try:
+        res = read_sweep(args.file)
+    except OSError as exc:  # a missing or unreadable file
+        return _file_error(exc, args.file)
     out = args.out or os.path.splitext(args.file)[0] + ".png"
     plot_sweep(res, out, y=args.y, x=args.x)
     print(f"wrote {out}")

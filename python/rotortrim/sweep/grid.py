@@ -79,6 +79,19 @@ def normalize_grid(grid, valid: list[str]) -> dict[str, list[float]]:
     return out
 
 
+def check_ranges(grid: dict[str, list[float]], info: models.ModelInfo) -> None:
+    """Refuse a grid value outside its parameter's range in the model's table, before any case
+    runs (as ``--set`` and :func:`rotortrim.models.get` do)."""
+    table = {p.name: p for p in info.parameters}
+    for name, values in grid.items():
+        p = table[name]
+        bad = [v for v in values if not p.minimum <= v <= p.maximum]
+        if bad:
+            shown = ", ".join(f"{v:g}" for v in bad[:5]) + (", …" if len(bad) > 5 else "")
+            raise InputError(f"grid values of {name!r} outside its range [{p.minimum:g}, "
+                             f"{p.maximum:g}] ({p.doc}): {shown}")
+
+
 def chains(shape: list[int], axis: int, warm: bool, workers: int) -> list[list[tuple]]:
     """Index tuples of the cases grouped into chains (grid lines along ``axis``), each line cut
     into contiguous segments when there are fewer lines than ``workers``."""
@@ -142,4 +155,4 @@ def parse_set(items: Iterable[str]) -> dict[str, float]:
     return params
 
 
-__all__ = ["chains", "model_info", "model_spec", "normalize_grid", "parse_grid", "parse_set"]
+__all__ = ["chains", "check_ranges", "model_info", "model_spec", "normalize_grid", "parse_grid", "parse_set"]

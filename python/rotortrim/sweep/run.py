@@ -10,17 +10,23 @@ from typing import Any
 
 from ..errors import InputError
 from .backends import BACKENDS, make_backend
-from .grid import chains, model_info, model_spec, normalize_grid
+from .grid import chains, check_ranges, model_info, model_spec, normalize_grid
 from .progress import RichProgress, make_progress
-from .store import CsvLog, check_format, read_rows
+from .store import SweepStore, file_format, package_version, row_key
 from .table import SweepResult
-from .tasks import TASKS, check_options, columns, one_line, probe
+from .tasks import TASKS, check_options, columns, one_line, probe, settings
+
+
+def failed(row: dict) -> bool:
+    """A case that raised an error or did not converge."""
+    return bool(row.get("error")) or not row.get("converged")
 
 
 def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
           backend: str = "local", scheduler: str | None = None, workers: int | None = None,
           out=None, resume: bool = False, progress=None, continuation: str | None = None,
-          compare_cold: bool = False, **task_options) -> SweepResult:
+          compare_cold: bool = False, retry_failed: bool = False,
+          **task_options) -> SweepResult:
     """Run ``task`` at every point of a parameter grid.
 
     Parameters
@@ -48,11 +54,18 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
         a LocalCluster of ``workers`` (default 2) single-threaded worker processes that the sweep
         starts and closes.
     out : path, optional
-        A ``.csv`` file; each row is appended, flushed and fsync'd as its case finishes. An
+        A ``.csv`` or ``.parquet`` file (Parquet needs pyarrow), held under an exclusive lock for
+        the whole run (a second writer gets :class:`~rotortrim.sweep.store.SweepFileLocked`); the
+        settings that change results (the task's options with their defaults, the package
+        version) are recorded in it; each row is written and fsync'd as its case finishes. An
         existing file is never overwritten: pass ``resume=True`` to continue it.
     resume : bool
         Skip the cases already in ``out`` (keyed by the swept parameter values); a line cut off
-        by a kill is discarded and its case run again. The fixed parameters must match.
+        by a kill is discarded and its case run again. The fixed parameters and the recorded
+        settings must match.
+    retry_failed : bool
+        Resume ``out`` and run again the cases that failed or did not converge; their new rows
+        replace the old ones.
     progress : None, bool or callable(done, total, row)
         None (default): a rich progress bar with ETA when stderr is a terminal, else silent.
     continuation : str, optional
@@ -87,12 +100,16 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
     if workers is not None and (isinstance(workers, bool) or int(workers) != workers
                                 or workers < 1):
         raise InputError(f"workers must be a positive integer; found {workers!r}")
-    if resume and out is None:
-        raise InputError("resume=True needs the sweep file: pass out=")
+    if (resume or retry_failed) and out is None:
+        raise InputError(f"{'resume' if resume else 'retry_failed'}=True needs the sweep file: "
+                         "pass out=")
+    if out is not None:
+        file_format(out)
     name, variant, fixed = model_spec(model)
     info = model_info(name)
     valid = [p.name for p in info.parameters]
     grid = normalize_grid(grid, valid)
+    check_ranges(grid, info)
     swept = list(grid)
     fixed = {k: v for k, v in fixed.items() if k not in grid}
     axis_name = continuation or swept[0]
@@ -118,31 +135,22 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
 
     # the file
     done: dict[tuple, dict] = {}
-    log = None
+    store = None
     if out is not None:
-        check_format(out)
-        exists = os.path.exists(out) and os.path.getsize(out) > 0
-        if exists and not resume:
-            raise InputError(f"{os.fspath(out)} already exists: resume it with resume=True "
-                             "(--resume), or remove it")
-        if exists:
-            header, rows = read_rows(out, repair=True)
-            if header and header != cols:
-                raise InputError(f"{os.fspath(out)} holds a different sweep: its columns "
-                                 f"{header} differ from this sweep's {cols}")
-            for r in rows:
+        store = SweepStore(out, cols, settings(name, variant, task, task_options,
+                                               package_version()),
+                           resume=resume or retry_failed)
+        try:
+            for r in store.rows:
                 for k, v in fixed.items():
                     if r.get(k) is None or float(r[k]) != v:
-                        raise InputError(f"{os.fspath(out)} was swept with {k}={r.get(k)}, not "
+                        raise InputError(f"{store.path} was swept with {k}={r.get(k)}, not "
                                          f"{v}: resume with the same fixed parameters")
-                try:
-                    key = tuple(float(r[p]) for p in swept)
-                except (TypeError, ValueError):
-                    raise InputError(f"{os.fspath(out)}: a row lacks the swept values") from None
-                done.setdefault(key, r)
-            if not header:
-                exists = False
-        log = CsvLog(out, cols, fresh=not exists)
+                if not (retry_failed and failed(r)):
+                    done[row_key(r, swept)] = r
+        except BaseException:
+            store.close()
+            raise
 
     grid_keys = {key_of(params_of(idx)) for idx in index}
     skipped = sum(1 for k in done if k in grid_keys)
@@ -152,8 +160,8 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
     try:
         runner = make_backend(backend, scheduler, workers, len(index) - skipped)
     except BaseException:
-        if log is not None:
-            log.close()
+        if store is not None:
+            store.close()
         raise
     n_workers = runner.workers
     chain_list = chains(shape, swept.index(axis_name), warm_start and task != "stabilize",
@@ -199,8 +207,8 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
                     state = None
                 row = {**job["params"], **row}
                 results[key_of(job["params"])] = row
-                if log is not None:
-                    log.write(row)
+                if store is not None:
+                    store.write(row)
                 finished += 1
                 _tally(stats, row)
                 if report is not None:
@@ -209,12 +217,14 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
                 cs["pos"] += 1
                 cs["warm"] = state if state is not None else cs["warm"]
                 submit(cs)
+        if store is not None:
+            store.finish()
     finally:
         try:
             runner.close()
         finally:
-            if log is not None:
-                log.close()
+            if store is not None:
+                store.close()
             if isinstance(report, RichProgress):
                 report.close()
 
@@ -226,7 +236,8 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
             rows.append({c: r.get(c) for c in cols})
     summary = {
         "cases": len(index), "computed": stats["computed"], "skipped": skipped,
-        "failed": sum(1 for r in rows if r.get("error")), "periods": stats["periods"],
+        "failed": sum(1 for r in rows if r.get("error")),
+        "not_converged": sum(1 for r in rows if failed(r)), "periods": stats["periods"],
         "warm_cases": stats["warm_cases"], "seconds": time.perf_counter() - t_start,
         "backend": backend, "workers": n_workers, "chains": len(chain_list),
     }

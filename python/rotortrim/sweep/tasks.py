@@ -151,6 +151,11 @@ def one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {msg[0] if msg else ''}".rstrip(": ")
 
 
+def compatible(warm: dict, model) -> bool:
+    """Whether a neighbour's warm state fits ``model`` (as many states and controls)."""
+    return (len(warm["x0"]) == model.n_states and len(warm["controls"]) == model.n_controls)
+
+
 def run_case(name: str, variant: str, params: dict, task: str, opts: dict, warm,
              compare_cold: bool, threads):
     """Run one case; never raises. Returns (row, warm state for the chain's next case or None)."""
@@ -161,6 +166,9 @@ def run_case(name: str, variant: str, params: dict, task: str, opts: dict, warm,
     state = None
     try:
         model = models.get(name, constraints=variant or None, **params)
+        if warm is not None and not compatible(warm, model):
+            warm = None  # e.g. a neighbour with another number of blades: start cold
+            row["start"] = "cold"
         out, state = CASES[task](model, warm, opts)
         row.update(out)
         if compare_cold and warm is not None:
@@ -186,6 +194,33 @@ def check_options(task: str, options: dict) -> None:
     if unknown:
         raise InputError(f"unknown option(s) for task {task!r}: {', '.join(unknown)}; valid: "
                          f"{', '.join(sorted(valid))}")
+
+
+def _jsonable(v):
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return [_jsonable(x) for x in np.asarray(v, dtype=object).tolist()]
+    if isinstance(v, np.generic):
+        return v.item()
+    if v is None or isinstance(v, (bool, int, float, str)):
+        return v
+    return repr(v)
+
+
+def settings(name: str, variant: str, task: str, options: dict, version: str) -> dict:
+    """What changes a sweep's results besides its parameters, as recorded in its file: the
+    model and constraint set, the task, every option of the task (given, or its default:
+    steps, tol, method, measure, difference, …) and the package version."""
+    if task == "floquet":
+        values: dict[str, Any] = dict.fromkeys(sorted(FLOQUET_OPTIONS))  # None: the task's default
+    else:
+        fn = trim if task == "trim" else stabilize
+        values = {k: p.default for k, p in inspect.signature(fn).parameters.items()
+                  if k not in ("model", "progress")}
+    values.update(options)
+    return {"rotortrim": version, "model": name, "constraints": variant, "task": task,
+            "options": _jsonable(values)}
 
 
 def probe(name, variant, fixed, grid):

@@ -340,3 +340,23 @@ def test_plot_sweep_of_a_missing_file_is_a_file_error(tmp_path):
     p = _cli("plot-sweep", str(tmp_path / "nowhere.csv"))
     assert p.returncode == 4 and "nowhere.csv" in p.stderr and "Traceback" not in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1
+
+
+def test_a_file_replaced_under_the_lock_stays_locked(tmp_path):
+    """The rewrite at the end of a run (retry, Parquet merge) locks the new file before it takes
+    the name, and a writer that had opened the old file looks again: the path is never free
+    while the run holds it."""
+    from rotortrim.sweep.store import SweepFileLocked, lock
+
+    path = str(tmp_path / "r.csv")
+    old = lock(path)
+    stale = os.open(path, os.O_RDWR)  # a second writer that opened the old file
+    new = lock(path + ".tmp")
+    os.replace(path + ".tmp", path)
+    os.close(old)  # the old inode is free now, but it no longer has the name
+    fcntl.flock(stale, fcntl.LOCK_EX | fcntl.LOCK_NB)  # (what a plain flock would then get)
+    os.close(stale)
+    with pytest.raises(SweepFileLocked):
+        lock(path)
+    os.close(new)
+    os.close(lock(path))  # free once the run closes it

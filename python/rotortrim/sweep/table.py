@@ -125,8 +125,9 @@ class SweepResult:
 
     def plot(self, path=None, *, y: str = "max_multiplier", **kw):
         """A line plot (one swept parameter) or a heat map (two), with |Λ| = 1 marked."""
-        # Imported on call: plotting sits above the sweep package (it imports sweep.bands) and
-        # brings in matplotlib, an optional extra (rotortrim[plot]).
+        # Imported on call, as the plot methods of results.py do: plotting is the layer above
+        # the sweep package (it draws a SweepResult and uses sweep.bands), so this convenience
+        # method reaches up to it only when called.
         from ..plotting import plot_sweep
 
         return plot_sweep(self, path, y=y, **kw)

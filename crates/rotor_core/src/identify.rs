@@ -31,7 +31,8 @@
 //!    H(0) = U Σ Vᵀ truncated to order r, and the balanced realization
 //!    A = Σ^{−1/2} Uᵀ H(1) V Σ^{−1/2}, B = Σ^{1/2} Vᵀ E_m, C = E_qᵀ U Σ^{1/2}, D = Y_0.
 //!
-//! The order r is chosen from the Hankel singular values by [`choose_order`] unless given.
+//! The order r is chosen from the Hankel singular values by [`choose_order`] (a threshold set by
+//! the fit's own residual) unless given.
 
 use crate::error::{Error, Result};
 use faer::Mat;
@@ -52,11 +53,14 @@ pub struct IdentifyOptions {
     /// Relative floor of the Hankel singular values (default 1e-10): singular values below
     /// `floor · σ_1` count as zero in [`choose_order`].
     pub floor: f64,
+    /// Singular values below `noise_factor · ε · σ_1` (ε the OKID fit's relative residual) count
+    /// as zero too (default 10).
+    pub noise_factor: f64,
 }
 
 impl Default for IdentifyOptions {
     fn default() -> Self {
-        IdentifyOptions { observer_order: 4, hankel_rows: None, hankel_cols: None, order: None, floor: 1e-10 }
+        IdentifyOptions { observer_order: 4, hankel_rows: None, hankel_cols: None, order: None, floor: 1e-10, noise_factor: 10.0 }
     }
 }
 
@@ -167,32 +171,25 @@ pub fn system_markov(obs: MatRef<'_, f64>, m: usize, q: usize, p: usize, count: 
     ys
 }
 
-/// The order from Hankel singular values σ_1 ≥ σ_2 ≥ …: with σ'_i = max(σ_i, floor·σ_1) and
-/// σ'_{N+1} = floor·σ_1, the r in 1..=N that maximizes σ'_r / σ'_{r+1} (the largest gap; the
-/// first such r on ties). Every singular value above the floor is kept when no gap inside the
-/// list is larger than the last one's drop to the floor. Returns 0 when σ_1 = 0.
-pub fn choose_order(sv: &[f64], floor: f64) -> usize {
+/// The order from Hankel singular values σ_1 ≥ σ_2 ≥ …: the number of them above
+/// `threshold · σ_1` (0 when σ_1 = 0). [`identify`] sets the threshold to
+/// max(floor, noise_factor · ε), ε the relative residual of OKID's least squares: the part of the
+/// data that no linear model of the observer order explains (nonlinearity, noise, round-off)
+/// produces singular values of about that relative size, so those below it are not trusted.
+pub fn choose_order(sv: &[f64], threshold: f64) -> usize {
     if sv.is_empty() || sv[0] <= 0.0 {
         return 0;
     }
-    let f = floor.max(f64::MIN_POSITIVE) * sv[0];
-    let s: Vec<f64> = sv.iter().map(|&v| v.max(f)).chain(std::iter::once(f)).collect();
-    let mut best = (1, 0.0);
-    for r in 1..s.len() {
-        let ratio = s[r - 1] / s[r];
-        if ratio > best.1 * (1.0 + 1e-12) {
-            best = (r, ratio);
-        }
-    }
-    best.0
+    let t = threshold.max(0.0) * sv[0];
+    sv.iter().take_while(|&&v| v > t).count()
 }
 
 /// ERA's output: (A, B, C, D, the Hankel singular values).
 pub type Era = (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>, Vec<f64>);
 
 /// ERA on system Markov parameters `markov` (Y_0 … with at least α+β+1 entries): the balanced
-/// realization of order `order` (or [`choose_order`]'s with relative `floor`).
-pub fn era(markov: &[Mat<f64>], alpha: usize, beta: usize, order: Option<usize>, floor: f64) -> Result<Era> {
+/// realization of order `order` (or [`choose_order`]'s with relative `threshold`).
+pub fn era(markov: &[Mat<f64>], alpha: usize, beta: usize, order: Option<usize>, threshold: f64) -> Result<Era> {
     if alpha == 0 || beta == 0 {
         return Err(Error::invalid("Hankel size", "needs at least one block row and column"));
     }
@@ -212,7 +209,7 @@ pub fn era(markov: &[Mat<f64>], alpha: usize, beta: usize, order: Option<usize>,
             }
             r
         }
-        None => choose_order(&sv, floor),
+        None => choose_order(&sv, threshold),
     };
     if r == 0 || sv[r - 1] <= 0.0 {
         return Err(Error::invalid("identification data", "the Hankel matrix is zero: the outputs do not respond to the inputs"));
@@ -235,11 +232,15 @@ pub fn identify(u: MatRef<'_, f64>, w: MatRef<'_, f64>, opts: &IdentifyOptions) 
     if !(opts.floor.is_finite() && opts.floor > 0.0 && opts.floor < 1.0) {
         return Err(Error::invalid("floor", format!("{} must be in (0, 1)", opts.floor)));
     }
+    if !(opts.noise_factor.is_finite() && opts.noise_factor >= 0.0) {
+        return Err(Error::invalid("noise_factor", format!("{} must be finite and ≥ 0", opts.noise_factor)));
+    }
     let alpha = opts.hankel_rows.unwrap_or(p);
     let beta = opts.hankel_cols.unwrap_or(p);
     let (obs, fit) = okid_observer_markov(u, w, p)?;
     let markov = system_markov(obs.as_ref(), m, q, p, alpha + beta + 2);
-    let (a, b, c, d, sv) = era(&markov, alpha, beta, opts.order, opts.floor)?;
+    let threshold = opts.floor.max(opts.noise_factor * fit);
+    let (a, b, c, d, sv) = era(&markov, alpha, beta, opts.order, threshold)?;
     let order = a.nrows();
     Ok(Realization { a, b, c, d, order, singular_values: sv, markov, observer_markov: obs, fit_residual: fit })
 }
@@ -367,7 +368,8 @@ mod tests {
 
     #[test]
     fn order_rule() {
-        assert_eq!(choose_order(&[1.0, 0.5, 1e-9, 1e-10], 1e-12), 2);
+        assert_eq!(choose_order(&[1.0, 0.5, 1e-9, 1e-10], 1e-8), 2);
+        assert_eq!(choose_order(&[1.0, 0.5, 1e-9, 1e-10], 1e-12), 4);
         assert_eq!(choose_order(&[1.0, 0.5, 0.2], 1e-10), 3);
         assert_eq!(choose_order(&[0.0, 0.0], 1e-10), 0);
         assert_eq!(choose_order(&[1.0, 1e-14, 1e-15], 1e-10), 1);

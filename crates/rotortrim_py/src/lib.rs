@@ -3,6 +3,7 @@
 
 mod convert;
 mod error;
+mod identify;
 mod pymodel;
 mod user_model;
 
@@ -210,5 +211,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add_function(wrap_pyfunction!(user_model::python_model, m)?)?;
     m.add_function(wrap_pyfunction!(user_model::cfunc_model, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::okid_era, m)?)?;
     Ok(())
 }

@@ -1,0 +1,231 @@
+"""The auto-pilot on a black box: identify, augment the trim errors' integrator (Eq. (11)),
+design the controller and the observer on the realization, fly once per period, re-identify
+from the loop's own data when the prediction error grows.
+
+With the realization s_{k+1} = A s_k + B ΔΘ_k, [Δe_k; Δy_k] = C s_k + D ΔΘ_k of
+:func:`rotortrim.identify` (s the hidden state increment), the state the controller feeds back
+after period k is Z_k = [s_{k+1}; e_k]; with ΔΘ_{k+1} the next control change,
+
+    Z_{k+1} = [[A, 0], [C_e, I]] Z_k + [[B], [D_e]] ΔΘ_{k+1}          (the paper's Eq. (11))
+
+where C_e, D_e are the trim-error rows of C and D. G = dlqr of this pair (unit weights by
+default, as in the paper), ΔΘ_{k+1} = −G Ẑ_k; e_k is measured, s_{k+1} is predicted by the
+current estimator of the realization (gain L: eig(A − LCA) from the dual Riccati equation).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validate import positive_float, positive_int
+from .errors import SimulationDiverged, TrimNotConverged, noting
+from .identify import Identification, default_observer_order, identify, realize, required_samples
+from .results import TrimResult
+from .riccati import dlqr
+from .simulator import Simulator, advance, check_simulator
+
+
+@dataclass
+class BlackBoxTrimResult(TrimResult):
+    """A :class:`TrimResult` of :func:`trim_black_box`, with the identification's accounting.
+
+    ``trim_errors[k]`` are the trim errors e of flown period k+1 and ``periodicity[k]`` the
+    largest output increment max|Δy| there (0 with no outputs); ``x0`` is empty (the state is
+    hidden). ``periods_identify`` periods went to the initial experiment and ``periods_flown``
+    to the loop (including any re-identification's dithered periods).
+    """
+
+    identification: Identification | None = None
+    periods_identify: int = 0
+    periods_flown: int = 0
+    reidentifications: int = 0
+    innovation_ratio: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def error_norms(self) -> np.ndarray:
+        """max|e| per flown period."""
+        return (np.max(np.abs(self.trim_errors), axis=1) if self.trim_errors.size
+                else np.zeros(0))
+
+
+Progress = Callable[[int, int, float], None]
+
+
+def _design(ident: Identification, Q, R):
+    c = ident.n_constraints
+    r = ident.order
+    A, B, C, D = ident.A, ident.B, ident.C, ident.D
+    Aa = np.block([[A, np.zeros((r, c))], [C[:c], np.eye(c)]])
+    Ba = np.vstack([B, D[:c]])
+    return Aa, Ba, dlqr(Aa, Ba, Q, R)
+
+
+def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_periods: int = 300,
+                   Q=None, R=None, amplitude: float = 1e-5, periods: int | None = None,
+                   order: int | None = None, observer_order: int | None = None,
+                   held_out: int = 2, seed: int = 0, reidentify: bool = True,
+                   reidentify_threshold: float = 0.5, reidentify_window: int = 3,
+                   max_reidentifications: int = 5, raise_on_failure: bool = False,
+                   progress: Progress | None = None) -> BlackBoxTrimResult:
+    """Trim a :class:`~rotortrim.simulator.Simulator` from its trim errors and outputs alone.
+
+    1. :func:`rotortrim.identify` excites the controls around ``controls0`` for a bounded
+       number of periods and realizes (A, B, C, D) by OKID + ERA.
+    2. The trim errors' integrator is augmented as in Eq. (11); G by DLQR (weights ``Q`` on
+       Z = [s; e], ``R`` on ΔΘ, identity by default); the observer gain L on (A, C).
+    3. The loop flies once per period: ΔΘ = −G Ẑ, one ``sim.advance``, the estimator's update.
+       It stops when max|e| and max|Δy| are below ``tol`` and the estimator predicts the next
+       increment of e below ``tol`` too.
+    4. When the one-step innovation exceeds ``reidentify_threshold`` times the measured
+       increment for ``reidentify_window`` periods running (and the error is still above
+       100 tol), the loop adds a dither of random signs to ΔΘ for as many periods as OKID
+       needs, re-identifies from those periods of its own data, and redesigns G and L.
+
+    Parameters
+    ----------
+    sim : Simulator or Model
+        A Model is wrapped by ``Simulator.from_model(sim, outputs=[], x0=x0)``.
+    x0 : array, optional
+        Initial state, for a Model only.
+    controls0 : array (m,), optional
+        Initial controls (default 0), in the controls' units (rad for the blade models).
+    tol : float
+        Tolerance on max|e| and max|Δy| (default 1e-6).
+    max_periods : int
+        Bound on the flown periods (after the identification), default 300.
+    amplitude, periods, order, observer_order, held_out, seed
+        The identification experiment's options (see :func:`rotortrim.identify`).
+    reidentify : bool
+        Allow re-identification from the loop's data (default True).
+
+    Returns
+    -------
+    BlackBoxTrimResult
+    """
+    if not isinstance(sim, Simulator) and not hasattr(sim, "advance"):
+        sim = Simulator.from_model(sim, outputs=[], x0=x0)
+        x0 = None
+    check_simulator(sim)
+    tol = positive_float(tol, "tol")
+    max_periods = positive_int(max_periods, "max_periods")
+    reidentify_window = positive_int(reidentify_window, "reidentify_window")
+    reidentify_threshold = positive_float(reidentify_threshold, "reidentify_threshold")
+    c, p_out = len(sim.constraint_names), len(sim.output_names)
+    m = len(sim.control_names)
+    if c == 0:
+        from .errors import InputError
+
+        raise InputError("the simulator has no trim constraints: there is nothing to trim")
+    d = np.asarray(sim.targets, dtype=float).reshape(-1)
+    ident = identify(sim, x0=x0, controls0=controls0, periods=periods, amplitude=amplitude,
+                     order=order, observer_order=observer_order, held_out=held_out, seed=seed)
+    first = ident
+    p_obs = ident.observer_order
+    Aa, Ba, lqr = _design(ident, Q, R)
+    G = lqr.G
+    A, B, C, D, L = ident.A, ident.B, ident.C, ident.D, ident.L
+    theta = ident.controls.copy()
+    e, y = ident.last_error.copy(), ident.last_output.copy()
+    sbar = ident.state_prediction.copy()
+    rng = np.random.default_rng(seed + 1)
+    errors, dys, history, ratios = [], [], [], []
+    dither_left, dither_u, dither_w, dither_amp = 0, [], [], 0.0
+    redone = 0
+    converged = False
+    k = 0
+    for k in range(1, max_periods + 1):
+        du = -G @ np.concatenate([sbar, e])
+        if dither_left:
+            du = du + dither_amp * np.where(rng.random(m) < 0.5, -1.0, 1.0)
+        theta = theta + du
+        try:
+            with noting(f"in flown period {k} of the black-box trim (controls {theta})"):
+                g, y_new = advance(sim, theta, k)
+        except SimulationDiverged as exc:
+            exc.result = _result(sim, False, k - 1, history, errors, dys, tol, first, ident, Aa,
+                                 Ba, G, L, lqr, redone, ratios)
+            raise
+        e_new = g - d
+        w = np.concatenate([e_new - e, y_new - y])
+        nu = w - C @ sbar - D @ du
+        sbar = A @ (sbar + L @ nu) + B @ du
+        wn = float(np.linalg.norm(w))
+        ratios.append(float(np.linalg.norm(nu)) / wn if wn > 0 else 0.0)
+        e, y = e_new, y_new
+        errors.append(e.copy())
+        dys.append(float(np.max(np.abs(w[c:]), initial=0.0)))
+        history.append(theta.copy())
+        level = max(float(np.max(np.abs(e))), dys[-1])
+        if progress is not None:
+            progress(k, max_periods, level)
+        if dither_left:
+            dither_u.append(du)
+            dither_w.append(w)
+            dither_left -= 1
+            if dither_left == 0:
+                U, W = np.array(dither_u), np.array(dither_w)
+                ident = realize(U, W, U.shape[0], p_obs, order=order)
+                ident.n_constraints, ident.periods = c, U.shape[0]
+                ident.control_names = list(sim.control_names)
+                ident.measured_names = first.measured_names
+                ident.amplitude = dither_amp
+                Aa, Ba, lqr = _design(ident, Q, R)
+                G = lqr.G
+                A, B, C, D, L = ident.A, ident.B, ident.C, ident.D, ident.L
+                sbar = ident.state_prediction.copy()
+                redone += 1
+            continue
+        if level < tol and float(np.max(np.abs(C[:c] @ sbar))) < tol:
+            converged = True
+            break
+        if (reidentify and redone < max_reidentifications and len(ratios) >= reidentify_window
+                and min(ratios[-reidentify_window:]) > reidentify_threshold
+                and level > 100 * tol):
+            q = c + p_out
+            dither_left = -(-5 * required_samples(m, q, p_obs) // 4)
+            recent = np.abs(np.diff(np.array(history[-reidentify_window - 1:]), axis=0))
+            dither_amp = max(amplitude, 0.3 * float(recent.max(initial=0.0)))
+            dither_u, dither_w = [], []
+    res = _result(sim, converged, k, history, errors, dys, tol, first, ident, Aa, Ba, G, L, lqr,
+                  redone, ratios)
+    if raise_on_failure and not converged:
+        raise TrimNotConverged(f"black-box trim did not converge to {tol:g} in {k} flown periods "
+                               f"(final error {res.error_level[-1]:.3e})", res)
+    return res
+
+
+def _result(sim, converged, k, history, errors, dys, tol, first, ident, Aa, Ba, G, L, lqr, redone,
+            ratios) -> BlackBoxTrimResult:
+    m = len(sim.control_names)
+    c = len(sim.constraint_names)
+    extra = {"closed_loop_spectral_radius": float(np.max(np.abs(lqr.closed_loop_eigenvalues))),
+             "order": ident.order, "observer_order": ident.observer_order,
+             "prediction_error": first.prediction_error}
+    res = BlackBoxTrimResult(
+        model=getattr(sim, "name", None) or getattr(getattr(sim, "model", None), "name", None)
+        or type(sim).__name__,
+        method="black-box", converged=converged, iterations=k,
+        controls=history[-1] if history else first.controls.copy(), x0=np.zeros(0),
+        trim_errors=np.array(errors).reshape(len(errors), c), periodicity=np.array(dys),
+        control_history=np.array(history).reshape(len(history), m), tol=tol,
+        control_names=list(sim.control_names), constraint_names=list(sim.constraint_names),
+        state_names=[], parameters=dict(getattr(getattr(sim, "model", None), "parameters", {})
+                                        or {}),
+        measure=",".join(first.measured_names), observer="current", A=Aa, B=Ba, G=G, L=L,
+        extra=extra, identification=ident, periods_identify=first.periods, periods_flown=k,
+        reidentifications=redone, innovation_ratio=np.array(ratios),
+    )
+    # the identification is this trim's "Jacobian by some other method"
+    names = {f.name for f in dataclasses.fields(res)}
+    if "periods_jacobian" in names:
+        res.periods_jacobian = first.periods
+    else:  # a TrimResult whose periods_simulated is a field
+        res.periods_simulated = first.periods + k
+    return res
+
+
+__all__ = ["trim_black_box", "BlackBoxTrimResult", "default_observer_order"]

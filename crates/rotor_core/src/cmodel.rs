@@ -1,5 +1,6 @@
 //! Models whose equations live outside the crate: a [`ModelSpec`] (sizes, period, targets,
-//! names) and, for native code, C function pointers ([`CModel`]).
+//! names, units, scales: defined in [`crate::model`], re-exported here) and, for native code,
+//! C function pointers ([`CModel`]).
 //!
 //! A C model supplies f and G as functions with the C signature
 //!
@@ -20,106 +21,12 @@
 
 use crate::error::{Error, ModelError, Result};
 use crate::model::Model;
+pub use crate::model::{ModelSpec, DEFAULT_STEPS_PER_PERIOD};
 use std::any::Any;
 use std::cell::RefCell;
 
 /// `int32_t (*)(double t, const double *x, const double *theta, double *out)`; 0 is success.
 pub type CFn = unsafe extern "C" fn(t: f64, x: *const f64, theta: *const f64, out: *mut f64) -> i32;
-
-/// Default RK4 steps per period of a model defined outside the crate (that of `flap`).
-pub const DEFAULT_STEPS_PER_PERIOD: usize = 128;
-
-/// The metadata of a model defined outside the crate.
-#[derive(Debug, Clone)]
-pub struct ModelSpec {
-    /// Short name, used in messages.
-    pub name: String,
-    /// Number of states n (≥ 1).
-    pub n_states: usize,
-    /// Number of controls m.
-    pub n_controls: usize,
-    /// Number of trim constraints c (0 for a stabilization problem).
-    pub n_constraints: usize,
-    /// The period T (finite, > 0).
-    pub period: f64,
-    /// Default RK4 steps per period (≥ 1).
-    pub steps_per_period: usize,
-    /// The constraint targets d (length c; empty means zeros).
-    pub targets: Vec<f64>,
-    /// State names (empty means x0, x1, …).
-    pub state_names: Vec<String>,
-    /// Control names (empty means u0, u1, …).
-    pub control_names: Vec<String>,
-    /// Constraint names (empty means g0, g1, …).
-    pub constraint_names: Vec<String>,
-    /// Divergence bound on |x_i| (finite, > 0).
-    pub state_bound: f64,
-}
-
-impl ModelSpec {
-    /// A spec with default steps, zero targets, default names and a bound of 1e6.
-    pub fn new(name: impl Into<String>, n_states: usize, n_controls: usize, n_constraints: usize, period: f64) -> Self {
-        ModelSpec {
-            name: name.into(),
-            n_states,
-            n_controls,
-            n_constraints,
-            period,
-            steps_per_period: DEFAULT_STEPS_PER_PERIOD,
-            targets: Vec::new(),
-            state_names: Vec::new(),
-            control_names: Vec::new(),
-            constraint_names: Vec::new(),
-            state_bound: 1e6,
-        }
-    }
-
-    /// Check every field and fill in the defaults (zero targets, numbered names).
-    pub fn validated(mut self) -> Result<Self> {
-        let what = |f: &str| format!("{f} of model '{}'", self.name);
-        if self.n_states == 0 {
-            return Err(Error::invalid(what("n_states"), "must be at least 1"));
-        }
-        if !(self.period.is_finite() && self.period > 0.0) {
-            return Err(Error::invalid(what("period"), format!("{} must be finite and positive", self.period)));
-        }
-        if self.steps_per_period == 0 {
-            return Err(Error::invalid(what("steps_per_period"), "must be at least 1"));
-        }
-        if !(self.state_bound.is_finite() && self.state_bound > 0.0) {
-            return Err(Error::invalid(what("state_bound"), format!("{} must be finite and positive", self.state_bound)));
-        }
-        let c = self.n_constraints;
-        if self.targets.is_empty() {
-            self.targets = vec![0.0; c];
-        }
-        if self.targets.len() != c {
-            return Err(Error::length(&what("targets"), c, self.targets.len()));
-        }
-        if let Some(i) = self.targets.iter().position(|v| !v.is_finite()) {
-            return Err(Error::invalid(format!("targets[{i}] of model '{}'", self.name), format!("{} is not finite", self.targets[i])));
-        }
-        let fill = |names: &mut Vec<String>, len: usize, stem: &str, field: &str| -> Result<()> {
-            if names.is_empty() {
-                *names = (0..len).map(|i| format!("{stem}{i}")).collect();
-            }
-            if names.len() != len {
-                return Err(Error::length(field, len, names.len()));
-            }
-            for (i, a) in names.iter().enumerate() {
-                if names[..i].contains(a) {
-                    return Err(Error::invalid(field, format!("the name '{a}' appears twice")));
-                }
-            }
-            Ok(())
-        };
-        let (sn, cn, gn) = (what("state_names"), what("control_names"), what("constraint_names"));
-        fill(&mut self.state_names, self.n_states, "x", &sn)?;
-        fill(&mut self.control_names, self.n_controls, "u", &cn)?;
-        fill(&mut self.constraint_names, c, "g", &gn)?;
-        Ok(self)
-    }
-}
 
 /// What went wrong inside a user-supplied function (carried as the source of
 /// [`crate::Error::Model`]).
@@ -221,11 +128,6 @@ impl CModel {
         Ok(CModel { spec, rhs, constraints, _owner: owner })
     }
 
-    /// The model's metadata.
-    pub fn spec(&self) -> &ModelSpec {
-        &self.spec
-    }
-
     fn call(&self, f: CFn, function: &'static str, t: f64, x: &[f64], theta: &[f64], out: &mut [f64]) -> std::result::Result<(), ModelError> {
         out.fill(f64::NAN);
         let status = INPUTS.with_borrow_mut(|buf| {
@@ -245,23 +147,8 @@ impl CModel {
 }
 
 impl Model for CModel {
-    fn name(&self) -> &str {
-        &self.spec.name
-    }
-    fn n_states(&self) -> usize {
-        self.spec.n_states
-    }
-    fn n_controls(&self) -> usize {
-        self.spec.n_controls
-    }
-    fn n_constraints(&self) -> usize {
-        self.spec.n_constraints
-    }
-    fn period(&self) -> f64 {
-        self.spec.period
-    }
-    fn default_steps_per_period(&self) -> usize {
-        self.spec.steps_per_period
+    fn spec(&self) -> &ModelSpec {
+        &self.spec
     }
     fn rhs(&self, t: f64, x: &[f64], theta: &[f64], dx: &mut [f64]) -> std::result::Result<(), ModelError> {
         self.call(self.rhs, "rhs", t, x, theta, dx)
@@ -271,21 +158,6 @@ impl Model for CModel {
             Some(f) => self.call(f, "constraints", t, x, theta, g),
             None => Ok(()),
         }
-    }
-    fn targets(&self) -> Vec<f64> {
-        self.spec.targets.clone()
-    }
-    fn state_names(&self) -> Vec<String> {
-        self.spec.state_names.clone()
-    }
-    fn control_names(&self) -> Vec<String> {
-        self.spec.control_names.clone()
-    }
-    fn constraint_names(&self) -> Vec<String> {
-        self.spec.constraint_names.clone()
-    }
-    fn state_bound(&self) -> f64 {
-        self.spec.state_bound
     }
 }
 
@@ -384,5 +256,35 @@ mod tests {
         assert!(e.contains("state_names") && e.contains("expected (2,) but found (1,)"), "{e}");
         let e = bad(ModelSpec { state_names: vec!["a".into(), "a".into()], ..ModelSpec::new("m", 2, 0, 0, 1.0) });
         assert!(e.contains("twice"), "{e}");
+        let base = || ModelSpec::new("m", 2, 1, 0, 1.0);
+        let e = bad(ModelSpec { state_units: vec!["rad".into()], ..base() });
+        assert!(e.contains("state_units of model 'm'") && e.contains("expected (2,)"), "{e}");
+        let e = bad(ModelSpec { control_angles: vec![true, false], ..base() });
+        assert!(e.contains("control_angles of model 'm'") && e.contains("expected (1,)"), "{e}");
+        let e = bad(ModelSpec { state_groups: vec!["a".into()], ..base() });
+        assert!(e.contains("state_groups"), "{e}");
+        let e = bad(ModelSpec { state_scales: Some(vec![1.0, 0.0]), ..base() });
+        assert!(e.contains("state_scales[1] of model 'm'") && e.contains("positive"), "{e}");
+        let e = bad(ModelSpec { control_scales: Some(vec![f64::NAN]), ..base() });
+        assert!(e.contains("control_scales[0]"), "{e}");
+        let e = bad(ModelSpec { output_scale_factor: Some(-1.0), ..base() });
+        assert!(e.contains("output_scale_factor"), "{e}");
+        let e = bad(ModelSpec { default_disturbance: vec![0.0, f64::INFINITY], ..base() });
+        assert!(e.contains("default_disturbance[1]"), "{e}");
+        let e = bad(ModelSpec { default_disturbance: vec![0.0], ..base() });
+        assert!(e.contains("default_disturbance") && e.contains("expected (2,)"), "{e}");
+        let e = bad(ModelSpec { default_periods: (0, 5), ..base() });
+        assert!(e.contains("default_periods"), "{e}");
+    }
+
+    #[test]
+    fn spec_defaults() {
+        let s = ModelSpec { state_names: vec!["xi12_dot".into(), "7".into()], ..ModelSpec::new("m", 2, 1, 0, 1.0) }.validated().unwrap();
+        assert_eq!(s.state_groups, ["xi", "7"]);
+        assert_eq!((s.time_unit.as_str(), s.rate_unit.as_str()), ("", "1/time"));
+        assert_eq!((s.state_units.len(), s.control_units.len(), s.constraint_units.len()), (2, 1, 0));
+        assert_eq!((s.state_angles, s.control_angles), (vec![false; 2], vec![false]));
+        assert_eq!((s.state_scales, s.control_scales, s.output_scale_factor), (None, None, None));
+        assert_eq!((s.default_disturbance, s.default_periods), (vec![0.0; 2], (50, 50)));
     }
 }

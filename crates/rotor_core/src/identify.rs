@@ -211,8 +211,14 @@ pub fn era(markov: &[Mat<f64>], alpha: usize, beta: usize, order: Option<usize>,
         }
         None => choose_order(&sv, threshold),
     };
-    if r == 0 || sv[r - 1] <= 0.0 {
+    if sv[0] <= 0.0 {
         return Err(Error::invalid("identification data", "the Hankel matrix is zero: the outputs do not respond to the inputs"));
+    }
+    if r == 0 {
+        return Err(Error::invalid(
+            "identification data",
+            format!("no Hankel singular value rises above the threshold {threshold:.3e} × σ_1 set by the fit's residual: no linear model explains the data (a smaller excitation, a simulator that repeats itself, or a larger observer order)"),
+        ));
     }
     let (u, v) = (svd.U().subcols(0, r), svd.V().subcols(0, r));
     let sq: Vec<f64> = sv[..r].iter().map(|x| x.sqrt()).collect();

@@ -437,25 +437,16 @@ mod tests {
     use crate::models::flap::Flap;
 
     /// x' = a x + cos t has x(2π) in closed form; RK4's error falls as h⁴.
-    struct Scalar;
+    struct Scalar(crate::ModelSpec);
+    impl Scalar {
+        fn new() -> Self {
+            let spec = crate::ModelSpec { steps_per_period: 64, ..crate::ModelSpec::new("scalar", 1, 1, 1, 2.0 * std::f64::consts::PI) };
+            Scalar(spec.validated().unwrap())
+        }
+    }
     impl Model for Scalar {
-        fn name(&self) -> &str {
-            "scalar"
-        }
-        fn n_states(&self) -> usize {
-            1
-        }
-        fn n_controls(&self) -> usize {
-            1
-        }
-        fn n_constraints(&self) -> usize {
-            1
-        }
-        fn period(&self) -> f64 {
-            2.0 * std::f64::consts::PI
-        }
-        fn default_steps_per_period(&self) -> usize {
-            64
+        fn spec(&self) -> &crate::ModelSpec {
+            &self.0
         }
         fn rhs(&self, t: f64, x: &[f64], th: &[f64], dx: &mut [f64]) -> std::result::Result<(), crate::ModelError> {
             dx[0] = -0.5 * x[0] + t.cos() + th[0];
@@ -479,7 +470,7 @@ mod tests {
         let mut errs = vec![];
         for steps in [64, 128, 256] {
             let o = MapOptions { steps_per_period: Some(steps), ..Default::default() };
-            let s = period_map(&Scalar, &[0.3], &[0.1], &o).unwrap();
+            let s = period_map(&Scalar::new(), &[0.3], &[0.1], &o).unwrap();
             errs.push((s.x[0] - exact(0.3, 0.1)).abs());
             assert!((s.g[0] - 0.5).abs() < 1e-3, "mean sin² = 1/2, got {}", s.g[0]);
         }

@@ -315,31 +315,18 @@ mod tests {
 
     #[test]
     fn exact_is_refused_for_models_without_a_tangent() {
-        struct NoTangent(Flap);
+        struct NoTangent(Flap, crate::ModelSpec);
         impl Model for NoTangent {
-            fn name(&self) -> &str {
-                "plain"
-            }
-            fn n_states(&self) -> usize {
-                2
-            }
-            fn n_controls(&self) -> usize {
-                3
-            }
-            fn n_constraints(&self) -> usize {
-                3
-            }
-            fn period(&self) -> f64 {
-                self.0.period()
-            }
-            fn default_steps_per_period(&self) -> usize {
-                64
+            fn spec(&self) -> &crate::ModelSpec {
+                &self.1
             }
             fn rhs(&self, t: f64, x: &[f64], th: &[f64], dx: &mut [f64]) -> std::result::Result<(), crate::ModelError> {
                 self.0.rhs(t, x, th, dx)
             }
         }
-        let m = NoTangent(Flap::new(&[]).unwrap());
+        let f = Flap::new(&[]).unwrap();
+        let spec = crate::ModelSpec { steps_per_period: 64, name: "plain".into(), ..f.spec().clone() };
+        let m = NoTangent(f, spec);
         let e = jacobian(&m, &[0.0; 2], &[0.0; 3], &MapOptions::new(), &exact()).unwrap_err();
         assert!(e.to_string().contains("no exact"), "{e}");
     }

@@ -5,7 +5,9 @@
 //! theory to trim and stabilize periodic coefficient dynamic systems").
 //!
 //! The data's path through the crate:
-//! [`model`] (x' = f, constraint integrands G) → [`integrate`] (RK4 over one period: x(T), g) →
+//! [`model`] (a [`ModelSpec`]: what the model is — sizes, period, names, units, angles, mode
+//! groups, reference scales, stabilization defaults, targets — and x' = f, constraint
+//! integrands G; the built-in models in [`models`], each declaring its own spec) → [`integrate`] (RK4 over one period: x(T), g) →
 //! [`jacobian`] (finite differences of F(x0, Θ) = [x(T) − x0; g − d], columns in parallel) →
 //! [`discrete`] (the paper's Eq. (11): A, B) → [`riccati`] (DARE, LQR gain G, observer gain L) and
 //! [`place`] (pole placement, for comparison) → [`floquet`] (multipliers of the periodic orbit).
@@ -30,4 +32,4 @@ pub mod place;
 pub mod riccati;
 
 pub use error::{Error, ModelError, Result};
-pub use model::{Model, ParamSpec, Params};
+pub use model::{Model, ModelSpec, ParamSpec, Params};

@@ -27,15 +27,16 @@ fn map_options(steps_per_period: Option<usize>, samples_per_period: usize, cance
     MapOptions { steps_per_period, samples_per_period, cancel }
 }
 
-/// Build a built-in model: `builtin_model(name, [(param, value), ...], variant)`.
+/// Build a built-in model: `builtin_model(name, [(param, value), ...], constraints="")`
+/// (`constraints`: the constraint set, "" for the model's default).
 #[pyfunction]
-#[pyo3(signature = (name, params, variant=""))]
-fn builtin_model(name: &str, params: Vec<(String, f64)>, variant: &str) -> PyResult<PyModel> {
-    let m = rotor_core::models::builtin(name, &params, variant).map_err(to_pyerr)?;
+#[pyo3(signature = (name, params, constraints=""))]
+fn builtin_model(name: &str, params: Vec<(String, f64)>, constraints: &str) -> PyResult<PyModel> {
+    let m = rotor_core::models::builtin(name, &params, constraints).map_err(to_pyerr)?;
     Ok(PyModel::new(Arc::from(m)))
 }
 
-/// The built-in models: [(name, doc, variants, [(param, default|None, min, max, doc)])].
+/// The built-in models: [(name, doc, constraint sets, [(param, default|None, min, max, doc)])].
 #[pyfunction]
 #[allow(clippy::type_complexity)]
 fn catalogue() -> Vec<(String, String, Vec<String>, Vec<(String, Option<f64>, f64, f64, String)>)> {
@@ -45,7 +46,7 @@ fn catalogue() -> Vec<(String, String, Vec<String>, Vec<(String, Option<f64>, f6
             (
                 i.name.to_string(),
                 i.doc.to_string(),
-                i.variants.iter().map(|v| v.to_string()).collect(),
+                i.constraint_sets.iter().map(|v| v.to_string()).collect(),
                 i.params.iter().map(|p| (p.name.to_string(), p.default, p.min, p.max, p.doc.to_string())).collect(),
             )
         })
@@ -142,6 +143,20 @@ fn discrete_model<'py>(py: Python<'py>, j: PyReadonlyArray2<'py, f64>, n_states:
     Ok((mat_to_py(py, a.as_ref()), mat_to_py(py, b.as_ref())))
 }
 
+/// The monodromy matrix Φ = J_xx + I (n × n) of a Jacobian J ((n + c) × (n + m)) of the period map.
+#[pyfunction]
+fn monodromy<'py>(py: Python<'py>, j: PyReadonlyArray2<'py, f64>, n_states: usize) -> PyResult<Arr2<'py>> {
+    let j = to_mat(&j);
+    if j.nrows() < n_states || j.ncols() < n_states {
+        return Err(to_pyerr(rotor_core::Error::Dimension {
+            what: "Jacobian".into(),
+            expected: format!("at least ({n_states}, {n_states})"),
+            found: format!("({}, {})", j.nrows(), j.ncols()),
+        }));
+    }
+    Ok(mat_to_py(py, discrete::monodromy(j.as_ref(), n_states).as_ref()))
+}
+
 /// DARE: returns (P, G, closed-loop eigenvalues, relative residual, iterations).
 #[pyfunction]
 fn dare<'py>(
@@ -204,6 +219,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(trajectory, m)?)?;
     m.add_function(wrap_pyfunction!(jacobian, m)?)?;
     m.add_function(wrap_pyfunction!(discrete_model, m)?)?;
+    m.add_function(wrap_pyfunction!(monodromy, m)?)?;
     m.add_function(wrap_pyfunction!(dare, m)?)?;
     m.add_function(wrap_pyfunction!(observer_gain, m)?)?;
     m.add_function(wrap_pyfunction!(place_poles, m)?)?;

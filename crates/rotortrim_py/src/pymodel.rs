@@ -82,6 +82,76 @@ impl PyModel {
     fn state_bound(&self) -> f64 {
         self.inner.state_bound()
     }
+    /// The chosen constraint set ("" when the model offers none).
+    #[getter]
+    fn constraints(&self) -> String {
+        self.inner.spec().constraints.clone()
+    }
+    /// Unit of t and of the period ("s", "rad" for the azimuth ψ, "" unknown).
+    #[getter]
+    fn time_unit(&self) -> String {
+        self.inner.spec().time_unit.clone()
+    }
+    /// Unit of the Floquet exponents ("1/s", "per rev", "1/time" unknown).
+    #[getter]
+    fn rate_unit(&self) -> String {
+        self.inner.spec().rate_unit.clone()
+    }
+    #[getter]
+    fn state_units(&self) -> Vec<String> {
+        self.inner.spec().state_units.clone()
+    }
+    #[getter]
+    fn control_units(&self) -> Vec<String> {
+        self.inner.spec().control_units.clone()
+    }
+    #[getter]
+    fn constraint_units(&self) -> Vec<String> {
+        self.inner.spec().constraint_units.clone()
+    }
+    /// Which states are angles (printed in degrees).
+    #[getter]
+    fn state_angles(&self) -> Vec<bool> {
+        self.inner.spec().state_angles.clone()
+    }
+    #[getter]
+    fn control_angles(&self) -> Vec<bool> {
+        self.inner.spec().control_angles.clone()
+    }
+    #[getter]
+    fn constraint_angles(&self) -> Vec<bool> {
+        self.inner.spec().constraint_angles.clone()
+    }
+    /// The mode label of each state (e.g. "flap", "lag").
+    #[getter]
+    fn state_groups(&self) -> Vec<String> {
+        self.inner.spec().state_groups.clone()
+    }
+    /// Reference magnitude of each state for the Riccati weights, or None (unscaled).
+    #[getter]
+    fn state_scales<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.inner.spec().state_scales.clone().map(|v| v.into_pyarray(py))
+    }
+    /// Reference magnitude of each control, or None (unscaled).
+    #[getter]
+    fn control_scales<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.inner.spec().control_scales.clone().map(|v| v.into_pyarray(py))
+    }
+    /// The observer's measurement reference as a fraction of the measured combination's, or None.
+    #[getter]
+    fn output_scale_factor(&self) -> Option<f64> {
+        self.inner.spec().output_scale_factor
+    }
+    /// The initial state of a stabilization run when none is given.
+    #[getter]
+    fn default_disturbance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.spec().default_disturbance.clone().into_pyarray(py)
+    }
+    /// Periods of a stabilization run, (controlled, free).
+    #[getter]
+    fn default_periods(&self) -> (usize, usize) {
+        self.inner.spec().default_periods
+    }
     /// Parameter values after defaults and derivations, as (name, value) pairs.
     fn parameter_values(&self) -> Vec<(String, f64)> {
         self.inner.parameters()

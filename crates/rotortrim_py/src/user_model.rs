@@ -137,23 +137,8 @@ impl PyUserModel {
 }
 
 impl Model for PyUserModel {
-    fn name(&self) -> &str {
-        &self.spec.name
-    }
-    fn n_states(&self) -> usize {
-        self.spec.n_states
-    }
-    fn n_controls(&self) -> usize {
-        self.spec.n_controls
-    }
-    fn n_constraints(&self) -> usize {
-        self.spec.n_constraints
-    }
-    fn period(&self) -> f64 {
-        self.spec.period
-    }
-    fn default_steps_per_period(&self) -> usize {
-        self.spec.steps_per_period
+    fn spec(&self) -> &ModelSpec {
+        &self.spec
     }
     fn rhs(&self, t: f64, x: &[f64], theta: &[f64], dx: &mut [f64]) -> Result<(), ModelError> {
         self.call(Which::Rhs, t, x, theta, 1, dx)
@@ -176,21 +161,26 @@ impl Model for PyUserModel {
     fn prefers_batch(&self) -> bool {
         true
     }
-    fn targets(&self) -> Vec<f64> {
-        self.spec.targets.clone()
-    }
-    fn state_names(&self) -> Vec<String> {
-        self.spec.state_names.clone()
-    }
-    fn control_names(&self) -> Vec<String> {
-        self.spec.control_names.clone()
-    }
-    fn constraint_names(&self) -> Vec<String> {
-        self.spec.constraint_names.clone()
-    }
-    fn state_bound(&self) -> f64 {
-        self.spec.state_bound
-    }
+}
+
+/// The optional metadata of a user's model (keyword arguments of `python_model` / `cfunc_model`);
+/// `None` keeps the default of [`ModelSpec::new`].
+#[derive(Default)]
+pub struct Meta {
+    time_unit: Option<String>,
+    rate_unit: Option<String>,
+    state_units: Option<Vec<String>>,
+    control_units: Option<Vec<String>>,
+    constraint_units: Option<Vec<String>>,
+    state_angles: Option<Vec<bool>>,
+    control_angles: Option<Vec<bool>>,
+    constraint_angles: Option<Vec<bool>>,
+    state_groups: Option<Vec<String>>,
+    state_scales: Option<Vec<f64>>,
+    control_scales: Option<Vec<f64>>,
+    output_scale_factor: Option<f64>,
+    default_disturbance: Option<Vec<f64>>,
+    default_periods: Option<(usize, usize)>,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -206,6 +196,7 @@ fn spec(
     control_names: Option<Vec<String>>,
     constraint_names: Option<Vec<String>>,
     state_bound: Option<f64>,
+    meta: Meta,
 ) -> PyResult<ModelSpec> {
     let mut s = ModelSpec::new(name, n_states, n_controls, n_constraints, period);
     if let Some(v) = steps_per_period {
@@ -218,12 +209,32 @@ fn spec(
     s.state_names = state_names.unwrap_or_default();
     s.control_names = control_names.unwrap_or_default();
     s.constraint_names = constraint_names.unwrap_or_default();
+    if let Some(v) = meta.time_unit {
+        s.time_unit = v;
+    }
+    if let Some(v) = meta.rate_unit {
+        s.rate_unit = v;
+    }
+    s.state_units = meta.state_units.unwrap_or_default();
+    s.control_units = meta.control_units.unwrap_or_default();
+    s.constraint_units = meta.constraint_units.unwrap_or_default();
+    s.state_angles = meta.state_angles.unwrap_or_default();
+    s.control_angles = meta.control_angles.unwrap_or_default();
+    s.constraint_angles = meta.constraint_angles.unwrap_or_default();
+    s.state_groups = meta.state_groups.unwrap_or_default();
+    s.state_scales = meta.state_scales;
+    s.control_scales = meta.control_scales;
+    s.output_scale_factor = meta.output_scale_factor;
+    s.default_disturbance = meta.default_disturbance.unwrap_or_default();
+    if let Some(v) = meta.default_periods {
+        s.default_periods = v;
+    }
     s.validated().map_err(to_pyerr)
 }
 
 /// A model on Python callables `rhs(t, x, theta)` and `constraints(t, x, theta)`.
 #[pyfunction]
-#[pyo3(signature = (rhs, constraints, vectorized, name, n_states, n_controls, n_constraints, period, steps_per_period=None, targets=None, state_names=None, control_names=None, constraint_names=None, state_bound=None))]
+#[pyo3(signature = (rhs, constraints, vectorized, name, n_states, n_controls, n_constraints, period, steps_per_period=None, targets=None, state_names=None, control_names=None, constraint_names=None, state_bound=None, *, time_unit=None, rate_unit=None, state_units=None, control_units=None, constraint_units=None, state_angles=None, control_angles=None, constraint_angles=None, state_groups=None, state_scales=None, control_scales=None, output_scale_factor=None, default_disturbance=None, default_periods=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn python_model(
     rhs: Py<PyAny>,
@@ -240,8 +251,23 @@ pub fn python_model(
     control_names: Option<Vec<String>>,
     constraint_names: Option<Vec<String>>,
     state_bound: Option<f64>,
+    time_unit: Option<String>,
+    rate_unit: Option<String>,
+    state_units: Option<Vec<String>>,
+    control_units: Option<Vec<String>>,
+    constraint_units: Option<Vec<String>>,
+    state_angles: Option<Vec<bool>>,
+    control_angles: Option<Vec<bool>>,
+    constraint_angles: Option<Vec<bool>>,
+    state_groups: Option<Vec<String>>,
+    state_scales: Option<Vec<f64>>,
+    control_scales: Option<Vec<f64>>,
+    output_scale_factor: Option<f64>,
+    default_disturbance: Option<Vec<f64>>,
+    default_periods: Option<(usize, usize)>,
 ) -> PyResult<PyModel> {
-    let spec = spec(name, n_states, n_controls, n_constraints, period, steps_per_period, targets, state_names, control_names, constraint_names, state_bound)?;
+    let meta = Meta { time_unit, rate_unit, state_units, control_units, constraint_units, state_angles, control_angles, constraint_angles, state_groups, state_scales, control_scales, output_scale_factor, default_disturbance, default_periods };
+    let spec = spec(name, n_states, n_controls, n_constraints, period, steps_per_period, targets, state_names, control_names, constraint_names, state_bound, meta)?;
     let constraints = if spec.n_constraints > 0 { constraints } else { None };
     Ok(PyModel::new(Arc::new(PyUserModel { spec, rhs, constraints, vectorized })))
 }
@@ -249,7 +275,7 @@ pub fn python_model(
 /// A model on C functions at `rhs_address` (and `constraints_address`), e.g. numba cfuncs whose
 /// signatures the caller has checked; `owner` (the cfunc objects) is kept alive with the model.
 #[pyfunction]
-#[pyo3(signature = (rhs_address, constraints_address, owner, name, n_states, n_controls, n_constraints, period, steps_per_period=None, targets=None, state_names=None, control_names=None, constraint_names=None, state_bound=None))]
+#[pyo3(signature = (rhs_address, constraints_address, owner, name, n_states, n_controls, n_constraints, period, steps_per_period=None, targets=None, state_names=None, control_names=None, constraint_names=None, state_bound=None, *, time_unit=None, rate_unit=None, state_units=None, control_units=None, constraint_units=None, state_angles=None, control_angles=None, constraint_angles=None, state_groups=None, state_scales=None, control_scales=None, output_scale_factor=None, default_disturbance=None, default_periods=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn cfunc_model(
     rhs_address: usize,
@@ -266,8 +292,23 @@ pub fn cfunc_model(
     control_names: Option<Vec<String>>,
     constraint_names: Option<Vec<String>>,
     state_bound: Option<f64>,
+    time_unit: Option<String>,
+    rate_unit: Option<String>,
+    state_units: Option<Vec<String>>,
+    control_units: Option<Vec<String>>,
+    constraint_units: Option<Vec<String>>,
+    state_angles: Option<Vec<bool>>,
+    control_angles: Option<Vec<bool>>,
+    constraint_angles: Option<Vec<bool>>,
+    state_groups: Option<Vec<String>>,
+    state_scales: Option<Vec<f64>>,
+    control_scales: Option<Vec<f64>>,
+    output_scale_factor: Option<f64>,
+    default_disturbance: Option<Vec<f64>>,
+    default_periods: Option<(usize, usize)>,
 ) -> PyResult<PyModel> {
-    let spec = spec(name, n_states, n_controls, n_constraints, period, steps_per_period, targets, state_names, control_names, constraint_names, state_bound)?;
+    let meta = Meta { time_unit, rate_unit, state_units, control_units, constraint_units, state_angles, control_angles, constraint_angles, state_groups, state_scales, control_scales, output_scale_factor, default_disturbance, default_periods };
+    let spec = spec(name, n_states, n_controls, n_constraints, period, steps_per_period, targets, state_names, control_names, constraint_names, state_bound, meta)?;
     let as_fn = |addr: usize, what: &str| -> PyResult<CFn> {
         if addr == 0 {
             return Err(to_pyerr(rotor_core::Error::invalid(what, "is a null function pointer")));

@@ -22,7 +22,7 @@ use rotor_core::floquet::Floquet;
 use rotor_core::integrate::{period_map, MapOptions};
 use rotor_core::jacobian::{jacobian, FdOptions};
 use rotor_core::riccati::dlqr;
-use rotor_core::{Model, ModelError};
+use rotor_core::{Model, ModelError, ModelSpec};
 use std::f64::consts::PI;
 
 /// x'' + c x' + (a − 2q cos 2t) x = u.
@@ -30,37 +30,32 @@ struct Mathieu {
     a: f64,
     q: f64,
     c: f64,
+    /// What the model is: sizes, period, names, units (everything not given keeps the default
+    /// of `ModelSpec::new`).
+    spec: ModelSpec,
+}
+
+impl Mathieu {
+    fn new(a: f64, q: f64, c: f64) -> Result<Self, rotor_core::Error> {
+        let spec = ModelSpec {
+            steps_per_period: 200,
+            state_names: vec!["x".into(), "x_dot".into()],
+            control_names: vec!["u".into()],
+            ..ModelSpec::new("mathieu", 2, 1, 0, PI)
+        }
+        .validated()?;
+        Ok(Mathieu { a, q, c, spec })
+    }
 }
 
 impl Model for Mathieu {
-    fn name(&self) -> &str {
-        "mathieu"
-    }
-    fn n_states(&self) -> usize {
-        2
-    }
-    fn n_controls(&self) -> usize {
-        1
-    }
-    fn n_constraints(&self) -> usize {
-        0
-    }
-    fn period(&self) -> f64 {
-        PI
-    }
-    fn default_steps_per_period(&self) -> usize {
-        200
+    fn spec(&self) -> &ModelSpec {
+        &self.spec
     }
     fn rhs(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) -> Result<(), ModelError> {
         dx[0] = x[1];
         dx[1] = u[0] - self.c * x[1] - (self.a - 2.0 * self.q * (2.0 * t).cos()) * x[0];
         Ok(())
-    }
-    fn state_names(&self) -> Vec<String> {
-        vec!["x".into(), "x_dot".into()]
-    }
-    fn control_names(&self) -> Vec<String> {
-        vec!["u".into()]
     }
 }
 
@@ -69,7 +64,7 @@ fn norm(v: &[f64]) -> f64 {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let model = Mathieu { a: 1.0, q: 0.3, c: 0.02 };
+    let model = Mathieu::new(1.0, 0.3, 0.02)?;
     let (n, map, fd) = (model.n_states(), MapOptions::new(), FdOptions::default());
     let mut ok = true;
     let mut check = |what: &str, pass: bool| {

@@ -12,7 +12,7 @@
 use super::inflow::momentum_inflow;
 use super::ModelInfo;
 use crate::error::{ModelError, Result};
-use crate::model::{Model, ParamSpec, Params};
+use crate::model::{strings, Model, ModelSpec, ParamSpec, Params};
 use std::f64::consts::PI;
 
 const SPECS: &[ParamSpec] = &[
@@ -33,8 +33,8 @@ pub static INFO: ModelInfo = ModelInfo {
     name: "flap",
     doc: "rigid flapping blade in forward flight (linear, 2 states, 3 trim controls)",
     params: SPECS,
-    variants: &["coning"],
-    build: |given, _variant| Ok(Box::new(Flap::new(given)?)),
+    constraint_sets: &["coning"],
+    build: |given, _constraints| Ok(Box::new(Flap::new(given)?)),
 };
 
 /// The flapping-blade model; see the module documentation.
@@ -44,8 +44,7 @@ pub struct Flap {
     p: f64,
     mu: f64,
     lam: f64,
-    targets: [f64; 3],
-    params: Vec<(String, f64)>,
+    spec: ModelSpec,
 }
 
 impl Flap {
@@ -80,28 +79,33 @@ impl Flap {
                 *v = beta0;
             }
         }
-        Ok(Flap { gamma, p: pp, mu, lam, targets, params })
+        let spec = ModelSpec {
+            steps_per_period: 128,
+            targets: targets.to_vec(),
+            state_names: strings(&["beta", "beta_dot"]),
+            control_names: strings(&["theta0", "theta_s", "theta_c"]),
+            constraint_names: strings(&["beta0", "beta1c", "beta1s"]),
+            constraints: "coning".into(),
+            time_unit: "rad".into(),
+            rate_unit: "per rev".into(),
+            // β' = dβ/dψ: radians of flap per radian of azimuth
+            state_units: strings(&["rad", "rad/rad"]),
+            control_units: strings(&["rad"; 3]),
+            constraint_units: strings(&["rad"; 3]),
+            control_angles: vec![true; 3],
+            constraint_angles: vec![true; 3],
+            state_groups: strings(&["flap", "flap"]),
+            parameters: params,
+            ..ModelSpec::new("flap", 2, 3, 3, 2.0 * PI)
+        }
+        .validated()?;
+        Ok(Flap { gamma, p: pp, mu, lam, spec })
     }
 }
 
 impl Model for Flap {
-    fn name(&self) -> &str {
-        "flap"
-    }
-    fn n_states(&self) -> usize {
-        2
-    }
-    fn n_controls(&self) -> usize {
-        3
-    }
-    fn n_constraints(&self) -> usize {
-        3
-    }
-    fn period(&self) -> f64 {
-        2.0 * PI
-    }
-    fn default_steps_per_period(&self) -> usize {
-        128
+    fn spec(&self) -> &ModelSpec {
+        &self.spec
     }
     #[inline]
     fn rhs(&self, psi: f64, x: &[f64], th: &[f64], dx: &mut [f64]) -> std::result::Result<(), ModelError> {
@@ -122,18 +126,6 @@ impl Model for Flap {
         g[1] = 2.0 * x[0] * c;
         g[2] = 2.0 * x[0] * s;
         Ok(())
-    }
-    fn targets(&self) -> Vec<f64> {
-        self.targets.to_vec()
-    }
-    fn state_names(&self) -> Vec<String> {
-        vec!["beta".into(), "beta_dot".into()]
-    }
-    fn control_names(&self) -> Vec<String> {
-        vec!["theta0".into(), "theta_s".into(), "theta_c".into()]
-    }
-    fn constraint_names(&self) -> Vec<String> {
-        vec!["beta0".into(), "beta1c".into(), "beta1s".into()]
     }
     fn has_tangent(&self) -> bool {
         true
@@ -163,8 +155,5 @@ impl Model for Flap {
             gt[3 * j + 2] = 2.0 * b * s;
         }
         Ok(())
-    }
-    fn parameters(&self) -> Vec<(String, f64)> {
-        self.params.clone()
     }
 }

@@ -10,7 +10,7 @@
 //! O(ε²), the lag equation to O(ε³) (its aerodynamic loads are one order below the lift).
 //!
 //! States x = (β, β', ζ, ζ', θ, θ') with ()' = d/dψ (ζ > 0 lags, against the rotation; θ is the
-//! blade pitch, nose up). Controls Θ = (θ0, θs, θc), rad. Constraint sets ("variants"):
+//! blade pitch, nose up). Controls Θ = (θ0, θs, θc), rad. Constraint sets (`constraints`):
 //! `coning` (default), integrands (β, 2β cosψ, 2β sinψ), names (`beta0`, `beta1c`, `beta1s`);
 //! `thrust`, integrands (blade-element C_T/(σa), 2β cosψ, 2β sinψ), names (`CT_over_sigma_a`,
 //! `beta1c`, `beta1s`), target C_T/(σa) from the parameter `CT`.
@@ -24,7 +24,7 @@ use super::inflow::momentum_inflow;
 use super::ModelInfo;
 use crate::error::{Error, ModelError, Result};
 use crate::dual::{Dual, Scalar};
-use crate::model::{Model, ParamSpec, Params};
+use crate::model::{strings, Model, ModelSpec, ParamSpec, Params};
 use std::f64::consts::PI;
 
 /// Dual numbers along the 9 inputs (6 states, 3 controls).
@@ -62,8 +62,8 @@ pub static INFO: ModelInfo = ModelInfo {
     name: "flap-lag-torsion",
     doc: "rigid blade with flap, lag and control-system pitch in forward flight (nonlinear, 6 states, 3 trim controls)",
     params: SPECS,
-    variants: &["coning", "thrust"],
-    build: |given, variant| Ok(Box::new(FlapLagTorsion::new(given, variant)?)),
+    constraint_sets: &["coning", "thrust"],
+    build: |given, constraints| Ok(Box::new(FlapLagTorsion::new(given, constraints)?)),
 };
 
 /// Which trim constraints the model offers.
@@ -293,20 +293,19 @@ macro_rules! thrust {
 pub struct FlapLagTorsion {
     k: Coeffs,
     set: ConstraintSet,
-    targets: [f64; 3],
-    params: Vec<(String, f64)>,
+    spec: ModelSpec,
 }
 
 impl FlapLagTorsion {
     /// Build from (name, value) pairs and a constraint set (`"coning"`, `"thrust"`, or `""` for
     /// the default, coning); unknown names, values out of range and unknown sets are errors.
-    pub fn new(given: &[(String, f64)], variant: &str) -> Result<Self> {
-        let set = match variant {
+    pub fn new(given: &[(String, f64)], constraints: &str) -> Result<Self> {
+        let set = match constraints {
             "" | "coning" => ConstraintSet::Coning,
             "thrust" => ConstraintSet::Thrust,
             other => {
                 return Err(Error::invalid(
-                    "variant of model 'flap-lag-torsion'",
+                    "constraints of model 'flap-lag-torsion'",
                     format!("'{other}' is not one of: coning, thrust"),
                 ))
             }
@@ -345,7 +344,34 @@ impl FlapLagTorsion {
             j_theta: p.value("J_theta"),
             lam,
         };
-        Ok(FlapLagTorsion { k, set, targets, params })
+        let (set_name, first, first_unit, first_angle) = match set {
+            ConstraintSet::Coning => ("coning", "beta0", "rad", true),
+            ConstraintSet::Thrust => ("thrust", "CT_over_sigma_a", "", false),
+        };
+        let spec = ModelSpec {
+            // 512 RK4 steps per revolution (h = 0.0123): the 14/rev pitch mode is the stiff one
+            // (h·|λ| = 0.17); see the convergence study in `docs/flap_lag_torsion.md`.
+            steps_per_period: 512,
+            targets: targets.to_vec(),
+            state_names: strings(&["beta", "beta_dot", "zeta", "zeta_dot", "theta", "theta_dot"]),
+            control_names: strings(&["theta0", "theta_s", "theta_c"]),
+            constraint_names: strings(&[first, "beta1c", "beta1s"]),
+            // Small-angle model: a state beyond 100 (rad, rad per radian of azimuth) has left it.
+            state_bound: 100.0,
+            constraints: set_name.into(),
+            time_unit: "rad".into(),
+            rate_unit: "per rev".into(),
+            state_units: strings(&["rad", "rad/rad", "rad", "rad/rad", "rad", "rad/rad"]),
+            control_units: strings(&["rad"; 3]),
+            constraint_units: strings(&[first_unit, "rad", "rad"]),
+            control_angles: vec![true; 3],
+            constraint_angles: vec![first_angle, true, true],
+            state_groups: strings(&["flap", "flap", "lag", "lag", "pitch", "pitch"]),
+            parameters: params,
+            ..ModelSpec::new("flap-lag-torsion", 6, 3, 3, 2.0 * PI)
+        }
+        .validated()?;
+        Ok(FlapLagTorsion { k, set, spec })
     }
 
     /// The constraint set in use.
@@ -367,25 +393,8 @@ impl FlapLagTorsion {
 }
 
 impl Model for FlapLagTorsion {
-    fn name(&self) -> &str {
-        "flap-lag-torsion"
-    }
-    fn n_states(&self) -> usize {
-        6
-    }
-    fn n_controls(&self) -> usize {
-        3
-    }
-    fn n_constraints(&self) -> usize {
-        3
-    }
-    fn period(&self) -> f64 {
-        2.0 * PI
-    }
-    /// 512 RK4 steps per revolution (h = 0.0123): the 14/rev pitch mode is the stiff one
-    /// (h·|λ| = 0.17); see the convergence study in `docs/flap_lag_torsion.md`.
-    fn default_steps_per_period(&self) -> usize {
-        512
+    fn spec(&self) -> &ModelSpec {
+        &self.spec
     }
     #[inline]
     fn rhs(&self, psi: f64, x: &[f64], th: &[f64], dx: &mut [f64]) -> std::result::Result<(), ModelError> {
@@ -473,29 +482,6 @@ impl Model for FlapLagTorsion {
         g[1] = 2.0 * x[0] * c;
         g[2] = 2.0 * x[0] * s;
         Ok(())
-    }
-    fn targets(&self) -> Vec<f64> {
-        self.targets.to_vec()
-    }
-    fn state_names(&self) -> Vec<String> {
-        ["beta", "beta_dot", "zeta", "zeta_dot", "theta", "theta_dot"].iter().map(|s| s.to_string()).collect()
-    }
-    fn control_names(&self) -> Vec<String> {
-        vec!["theta0".into(), "theta_s".into(), "theta_c".into()]
-    }
-    fn constraint_names(&self) -> Vec<String> {
-        let first = match self.set {
-            ConstraintSet::Coning => "beta0",
-            ConstraintSet::Thrust => "CT_over_sigma_a",
-        };
-        vec![first.into(), "beta1c".into(), "beta1s".into()]
-    }
-    /// Small-angle model: a state beyond 100 (rad, rad per radian of azimuth) has left it.
-    fn state_bound(&self) -> f64 {
-        100.0
-    }
-    fn parameters(&self) -> Vec<(String, f64)> {
-        self.params.clone()
     }
 }
 
@@ -692,7 +678,7 @@ mod tests {
     #[test]
     fn registry_names_and_shapes() {
         let info = crate::models::catalogue().into_iter().find(|i| i.name == "flap-lag-torsion").unwrap();
-        assert_eq!(info.variants, ["coning", "thrust"]);
+        assert_eq!(info.constraint_sets, ["coning", "thrust"]);
         let m = crate::models::builtin("flap-lag-torsion", &given(&[("mu", 0.4)]), "thrust").unwrap();
         assert_eq!((m.n_states(), m.n_controls(), m.n_constraints()), (6, 3, 3));
         assert_eq!(m.state_names(), ["beta", "beta_dot", "zeta", "zeta_dot", "theta", "theta_dot"]);

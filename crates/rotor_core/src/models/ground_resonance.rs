@@ -40,7 +40,7 @@
 
 use super::ModelInfo;
 use crate::error::{Error, ModelError, Result};
-use crate::model::{Model, ParamSpec, Params};
+use crate::model::{Model, ModelSpec, ParamSpec, Params};
 use std::f64::consts::PI;
 
 /// The largest number of blades (the right-hand side works in fixed-size stack arrays).
@@ -70,8 +70,8 @@ pub static INFO: ModelInfo = ModelInfo {
     name: "ground-resonance",
     doc: "Hammond's ground resonance: N lagging blades on a pitching and rolling body (linear, 2N+4 states, 1 roll-moment control)",
     params: SPECS,
-    variants: &[],
-    build: |given, _variant| Ok(Box::new(GroundResonance::new(given)?)),
+    constraint_sets: &[],
+    build: |given, _constraints| Ok(Box::new(GroundResonance::new(given)?)),
 };
 
 /// The ground-resonance model; see the module documentation.
@@ -97,8 +97,12 @@ pub struct GroundResonance {
     ky_h2: f64,
     inoperative: usize,
     steps: usize,
-    params: Vec<(String, f64)>,
+    spec: ModelSpec,
 }
+
+/// The reference angle of the stabilization defaults: the size of the default roll step and the
+/// angle reference θ_ref of the Riccati scaling (1°, in rad).
+pub const REFERENCE_ANGLE: f64 = std::f64::consts::PI / 180.0;
 
 fn integer(p: &Params, name: &str) -> Result<usize> {
     let v = p.value(name);
@@ -162,10 +166,75 @@ impl GroundResonance {
             ky_h2: v("k_y") * h * h,
             inoperative,
             steps: 0,
-            params: SPECS.iter().map(|s| (s.name.to_string(), p.value(s.name))).collect(),
+            spec: ModelSpec::new("ground-resonance", 2 * n + 4, 1, 0, 2.0 * PI / omega),
         };
         gr.steps = gr.steps_for_accuracy();
+        gr.spec = gr.build_spec(&p, my)?;
         Ok(gr)
+    }
+
+    /// The spec: names, units (rad, rad/s, N·m; time in s), and the stabilization defaults.
+    ///
+    /// Riccati scaling: θ_ref = 1° ([`REFERENCE_ANGLE`]) for every angle (the lags ξ_k, pitch,
+    /// roll) and θ_ref·Ω for every rate: the model's motions are at frequencies of the order of
+    /// Ω (in the blade frame the regressing and advancing lag whirl at |ω − Ω| ≈ 8–10 rad/s, the
+    /// body modes at 12–19 rad/s, the advancing lag reaches 37 rad/s at Ω = 27 rad/s). The
+    /// moment reference is the base roll moment whose impulse over one revolution, M_ref·T,
+    /// gives the roll inertia (m_y + N m_b) h² the reference rate θ_ref·Ω: M_ref = (m_y + N m_b)
+    /// h² θ_ref Ω² / 2π (7418 N·m at the defaults). The observer's measurement reference is a
+    /// tenth of that of the measured quantity (pitch and roll known to 0.1° when θ_ref = 1°).
+    /// The default disturbance is a roll step of 1° (everything else at rest), the paper's "step
+    /// input in roll"; a stabilization flies 150 periods controlled (the default run settles to
+    /// 1e-8 in under 90) and 40 free (the unstable multiplier 1.078 grows the roll step about
+    /// 20-fold).
+    fn build_spec(&self, p: &Params, m_y_total: f64) -> Result<ModelSpec> {
+        let n = self.n;
+        let ns = 2 * n + 4;
+        let mut state_names: Vec<String> = (1..=n).map(|k| format!("xi{k}")).collect();
+        state_names.push("pitch".into());
+        state_names.push("roll".into());
+        state_names.extend((1..=n).map(|k| format!("xi{k}_dot")));
+        state_names.push("pitch_dot".into());
+        state_names.push("roll_dot".into());
+        let half = |a: &str, b: &str| -> Vec<String> { (0..ns).map(|i| if i < ns / 2 { a } else { b }.to_string()).collect() };
+        let mut state_groups = vec!["lag".to_string(); ns];
+        for (i, g) in [(n, "pitch"), (n + 1, "roll"), (2 * n + 2, "pitch"), (2 * n + 3, "roll")] {
+            state_groups[i] = g.into();
+        }
+        let mut state_angles = vec![false; ns];
+        state_angles[n] = true;
+        state_angles[n + 1] = true;
+        let omega = self.omega;
+        // angles (the first half) θ_ref, rates (the second half) θ_ref·Ω
+        let state_scales: Vec<f64> = (0..ns).map(|i| if i < ns / 2 { REFERENCE_ANGLE } else { REFERENCE_ANGLE * omega }).collect();
+        let h = p.value("h");
+        let inertia = m_y_total * (h * h);
+        let moment = inertia * REFERENCE_ANGLE * (omega * omega) / (2.0 * PI);
+        let mut disturbance = vec![0.0; ns];
+        disturbance[n + 1] = REFERENCE_ANGLE;
+        ModelSpec {
+            steps_per_period: self.steps,
+            state_names,
+            control_names: vec!["roll_moment".into()],
+            // A state (rad or rad/s) above 1e4 is divergence: at rotor frequencies (up to about
+            // 2Ω) that is a lag of a few hundred radians, far outside any physical motion of this
+            // linear model, yet far above the small perturbations of a Floquet analysis.
+            state_bound: 1e4,
+            time_unit: "s".into(),
+            rate_unit: "1/s".into(),
+            state_units: half("rad", "rad/s"),
+            control_units: vec!["N·m".into()],
+            state_angles,
+            state_groups,
+            state_scales: Some(state_scales),
+            control_scales: Some(vec![moment]),
+            output_scale_factor: Some(0.1),
+            default_disturbance: disturbance,
+            default_periods: (150, 40),
+            parameters: SPECS.iter().map(|s| (s.name.to_string(), p.value(s.name))).collect(),
+            ..ModelSpec::new("ground-resonance", ns, 1, 0, 2.0 * PI / omega)
+        }
+        .validated()
     }
 
     /// Default RK4 steps per revolution: the largest step h_max with h_max·ω_max ≤ 1/16, where
@@ -186,7 +255,7 @@ impl GroundResonance {
         let w_lag = rate(i_eff, c_max, self.k_lag);
         let w_body = rate(mx, self.cx_h2, self.kx_h2).max(rate(my, self.cy_h2, self.ky_h2));
         let w_max = self.omega + w_lag.max(w_body);
-        let t = self.period();
+        let t = 2.0 * PI / self.omega;
         let steps = (16.0 * w_max * t).ceil().max(256.0) as usize;
         let q = 8 * self.n;
         steps.div_ceil(q) * q
@@ -204,23 +273,8 @@ impl GroundResonance {
 }
 
 impl Model for GroundResonance {
-    fn name(&self) -> &str {
-        "ground-resonance"
-    }
-    fn n_states(&self) -> usize {
-        2 * self.n + 4
-    }
-    fn n_controls(&self) -> usize {
-        1
-    }
-    fn n_constraints(&self) -> usize {
-        0
-    }
-    fn period(&self) -> f64 {
-        2.0 * PI / self.omega
-    }
-    fn default_steps_per_period(&self) -> usize {
-        self.steps
+    fn spec(&self) -> &ModelSpec {
+        &self.spec
     }
     fn passages_per_period(&self) -> usize {
         if self.inoperative == 0 {
@@ -279,28 +333,6 @@ impl Model for GroundResonance {
         dx[2 * n + 2] = pitch_dd;
         dx[2 * n + 3] = roll_dd;
         Ok(())
-    }
-    fn state_names(&self) -> Vec<String> {
-        let n = self.n;
-        let mut v: Vec<String> = (1..=n).map(|k| format!("xi{k}")).collect();
-        v.push("pitch".into());
-        v.push("roll".into());
-        v.extend((1..=n).map(|k| format!("xi{k}_dot")));
-        v.push("pitch_dot".into());
-        v.push("roll_dot".into());
-        v
-    }
-    fn control_names(&self) -> Vec<String> {
-        vec!["roll_moment".into()]
-    }
-    /// A state (rad or rad/s) above 1e4 is divergence: at rotor frequencies (up to about 2Ω)
-    /// that is a lag of a few hundred radians, far outside any physical motion of this linear
-    /// model, yet far above the small perturbations of a Floquet analysis.
-    fn state_bound(&self) -> f64 {
-        1e4
-    }
-    fn parameters(&self) -> Vec<(String, f64)> {
-        self.params.clone()
     }
 }
 
@@ -581,6 +613,28 @@ mod tests {
         assert_eq!(m.state_names(), ["xi1", "xi2", "xi3", "pitch", "roll", "xi1_dot", "xi2_dot", "xi3_dot", "pitch_dot", "roll_dot"]);
         assert_eq!((m.n_controls(), m.n_constraints()), (1, 0));
         assert!((m.period() - 2.0 * PI / 27.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn stabilization_defaults_follow_their_definitions() {
+        let given = [("N".to_string(), 3.0), ("Omega".to_string(), 20.0), ("h".to_string(), 1.5), ("m_y".to_string(), 3000.0)];
+        let m = GroundResonance::new(&given).unwrap();
+        let s = m.spec();
+        let (n, om) = (s.n_states, 20.0);
+        let names = &s.state_names;
+        let sx = s.state_scales.as_ref().unwrap();
+        for (i, name) in names.iter().enumerate() {
+            let want = if name.ends_with("_dot") { REFERENCE_ANGLE * om } else { REFERENCE_ANGLE };
+            assert!((sx[i] - want).abs() <= 1e-15 * want, "{name}: {}", sx[i]);
+            assert_eq!(s.state_units[i], if name.ends_with("_dot") { "rad/s" } else { "rad" });
+            assert_eq!(s.default_disturbance[i], if name == "roll" { 1f64.to_radians() } else { 0.0 }, "{name}");
+        }
+        // M_ref·T gives the roll inertia (m_y + N m_b) h² the reference rate θ_ref·Ω
+        let moment = s.control_scales.as_ref().unwrap()[0];
+        let inertia = (3000.0 + 3.0 * 94.9) * 1.5 * 1.5;
+        assert!((moment * s.period - inertia * REFERENCE_ANGLE * om).abs() < 1e-12 * moment * s.period);
+        assert_eq!((s.output_scale_factor, s.default_periods, n), (Some(0.1), (150, 40), 10));
+        assert_eq!((s.time_unit.as_str(), s.rate_unit.as_str(), s.control_units[0].as_str()), ("s", "1/s", "N·m"));
     }
 
     #[test]

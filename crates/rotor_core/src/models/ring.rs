@@ -21,7 +21,7 @@
 
 use super::ModelInfo;
 use crate::error::{Error, ModelError, Result};
-use crate::model::{Model, ParamSpec, Params};
+use crate::model::{Model, ModelSpec, ParamSpec, Params};
 use std::f64::consts::PI;
 
 const SPECS: &[ParamSpec] = &[
@@ -42,8 +42,8 @@ pub static INFO: ModelInfo = ModelInfo {
     name: "ring",
     doc: "n/2 coupled periodic oscillators on a ring (scalable: n states, 3 trim controls)",
     params: SPECS,
-    variants: &[],
-    build: |given, _variant| Ok(Box::new(Ring::new(given)?)),
+    constraint_sets: &[],
+    build: |given, _constraints| Ok(Box::new(Ring::new(given)?)),
 };
 
 /// The ring of oscillators; see the module documentation.
@@ -55,8 +55,6 @@ pub struct Ring {
     kappa: f64,
     cubic: f64,
     f0: f64,
-    target: f64,
-    steps: usize,
     /// ω_i².
     w2: Vec<f64>,
     /// cos φ_i, sin φ_i.
@@ -64,7 +62,7 @@ pub struct Ring {
     sphi: Vec<f64>,
     /// The oscillators the controls act on (and whose means are constrained).
     ctrl: [usize; 3],
-    params: Vec<(String, f64)>,
+    spec: ModelSpec,
 }
 
 impl Ring {
@@ -90,6 +88,20 @@ impl Ring {
         let phi: Vec<f64> = (0..n_osc).map(|i| 2.0 * PI * i as f64 / n_osc as f64).collect();
         let ctrl = [0, n_osc / 3, 2 * n_osc / 3];
         let params = SPECS.iter().map(|s| (s.name.to_string(), p.value(s.name))).collect();
+        // Time is the azimuth ψ (one revolution is 2π); displacements, rates and forces are
+        // nondimensional, so they carry no unit and none is an angle.
+        let spec = ModelSpec {
+            steps_per_period: steps as usize,
+            targets: vec![p.value("target"); 3],
+            state_names: (0..n_osc).map(|i| format!("q{i}")).chain((0..n_osc).map(|i| format!("q{i}_dot"))).collect(),
+            control_names: ctrl.iter().map(|i| format!("u{i}")).collect(),
+            constraint_names: ctrl.iter().map(|i| format!("q{i}_mean")).collect(),
+            time_unit: "rad".into(),
+            rate_unit: "per rev".into(),
+            parameters: params,
+            ..ModelSpec::new("ring", 2 * n_osc, 3, 3, 2.0 * PI)
+        }
+        .validated()?;
         Ok(Ring {
             n_osc,
             damping: p.value("damping"),
@@ -97,13 +109,11 @@ impl Ring {
             kappa: p.value("kappa"),
             cubic: p.value("cubic"),
             f0: p.value("f0"),
-            target: p.value("target"),
-            steps: steps as usize,
             w2,
             cphi: phi.iter().map(|v| v.cos()).collect(),
             sphi: phi.iter().map(|v| v.sin()).collect(),
             ctrl,
-            params,
+            spec,
         })
     }
 
@@ -120,23 +130,8 @@ impl Ring {
 }
 
 impl Model for Ring {
-    fn name(&self) -> &str {
-        "ring"
-    }
-    fn n_states(&self) -> usize {
-        2 * self.n_osc
-    }
-    fn n_controls(&self) -> usize {
-        3
-    }
-    fn n_constraints(&self) -> usize {
-        3
-    }
-    fn period(&self) -> f64 {
-        2.0 * PI
-    }
-    fn default_steps_per_period(&self) -> usize {
-        self.steps
+    fn spec(&self) -> &ModelSpec {
+        &self.spec
     }
     fn rhs(&self, psi: f64, x: &[f64], th: &[f64], dx: &mut [f64]) -> std::result::Result<(), ModelError> {
         let no = self.n_osc;
@@ -199,21 +194,6 @@ impl Model for Ring {
             }
         }
         Ok(())
-    }
-    fn targets(&self) -> Vec<f64> {
-        vec![self.target; 3]
-    }
-    fn state_names(&self) -> Vec<String> {
-        (0..self.n_osc).map(|i| format!("q{i}")).chain((0..self.n_osc).map(|i| format!("q{i}_dot"))).collect()
-    }
-    fn control_names(&self) -> Vec<String> {
-        self.ctrl.iter().map(|i| format!("u{i}")).collect()
-    }
-    fn constraint_names(&self) -> Vec<String> {
-        self.ctrl.iter().map(|i| format!("q{i}_mean")).collect()
-    }
-    fn parameters(&self) -> Vec<(String, f64)> {
-        self.params.clone()
     }
 }
 

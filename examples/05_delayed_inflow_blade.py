@@ -37,11 +37,8 @@ import math
 from pathlib import Path
 
 import numpy as np
-import rotortrim
-
-# The library's Simulator base class documents and checks the interface; this example only
-# needs the duck-typed attributes and methods below.
-Simulator = getattr(rotortrim, "Simulator", object)
+from rotortrim.blackbox import trim_black_box
+from rotortrim.simulator import Simulator, check_simulator
 
 DEFAULTS = dict(gamma=5.0, P=1.05**2, mu=0.3, lam0=0.03, k_lambda=0.5, tau=math.pi / 2)
 TARGETS = (0.05, 0.0, 0.0)
@@ -203,14 +200,15 @@ def main():
     print(f"harmonic-balance trim θ = {np.round(np.degrees(theta), 5)} deg; the RK4 blade flown "
           f"150 periods with it: max |g − target| = {err:.2e} rad")
     assert err < 1e-6, err
-    trim_black_box = getattr(getattr(rotortrim, "blackbox", None), "trim_black_box", None)
-    if trim_black_box is not None:
-        for k_lambda in (0.5, 0.8):
-            res = trim_black_box(DelayedInflowBlade(k_lambda))
-            err = np.abs(np.asarray(res.controls) - hb.trim(k_lambda=k_lambda)).max()
-            print(f"k_λ = {k_lambda}: black-box trim − harmonic balance: {err:.2e} rad "
-                  f"({getattr(res, 'periods', '?')} periods)")
-            assert err < 1e-6, err
+    # The library trims the black box from its constraint means and outputs alone. tol bounds the
+    # trim errors (rad of β); the controls then sit within a few tol of the exact trim.
+    for k_lambda in (0.5, 0.8):
+        res = trim_black_box(check_simulator(DelayedInflowBlade(k_lambda)), tol=1e-8)
+        err = np.abs(np.asarray(res.controls) - hb.trim(k_lambda=k_lambda)).max()
+        print(f"k_λ = {k_lambda}: black-box trim − harmonic balance: {err:.2e} rad "
+              f"({res.periods_identify} periods identifying, {res.periods_flown} flying; "
+              f"identified |multipliers| {np.round(np.abs(res.identification.multipliers), 4)})")
+        assert res.converged and err < 1e-6, err
     print("ok")
 
 

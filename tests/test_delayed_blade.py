@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rotortrim.blackbox import trim_black_box
+from rotortrim.simulator import Simulator, check_simulator
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -133,6 +135,7 @@ def test_save_restore_repeats_exactly():
 
 def test_interface_attributes_and_bad_input():
     sim = ex.DelayedInflowBlade(outputs=["beta"])
+    assert isinstance(sim, Simulator) and check_simulator(sim) is sim
     assert sim.period == 2 * math.pi and len(sim.control_names) == 3
     assert len(sim.constraint_names) == len(sim.targets) == 3 and sim.output_names == ["beta"]
     g, y = sim.advance([0.1, 0.0, 0.0])
@@ -147,7 +150,13 @@ def test_interface_attributes_and_bad_input():
 
 @pytest.mark.parametrize("k_lambda", [0.5, 0.8])
 def test_black_box_trim_matches_harmonic_balance(k_lambda):
-    """The library's trim through the Simulator interface alone (issue 12 case c)."""
-    blackbox = pytest.importorskip("rotortrim.blackbox", reason="rotortrim.blackbox is not built yet")
-    res = blackbox.trim_black_box(ex.DelayedInflowBlade(k_lambda))
+    """The library's trim through the Simulator interface alone (issue 12 case c) gives the
+    harmonic-balance controls within 1e-6 rad, and the multipliers it identifies are the
+    dominant ones of the discretized delay equation. (The trim's ``tol`` bounds the trim errors,
+    rad of β; the controls' error is a few times that, so 1e-6 rad on Θ needs tol below 1e-6.)"""
+    res = trim_black_box(ex.DelayedInflowBlade(k_lambda), tol=1e-8)
+    assert res.converged
     np.testing.assert_allclose(res.controls, hb.trim(k_lambda=k_lambda), atol=1e-6)
+    found = res.identification.multipliers
+    for rho in ex.discrete_multipliers(k_lambda, 256)[:2]:
+        assert np.abs(found - rho).min() < 1e-3, (rho, found)

@@ -20,8 +20,10 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy", reason="fmpy is not installed (pip install 'rotortrim[fmu]')")
 
+from rotortrim.blackbox import trim_black_box  # noqa: E402
 from rotortrim.errors import DimensionError, InputError, ParameterError  # noqa: E402
 from rotortrim.fmu import FMUError, FMUSimulator  # noqa: E402
+from rotortrim.simulator import Simulator, check_simulator  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "tests" / "fmu"
@@ -85,6 +87,11 @@ def test_the_fmu_validates(fmu_path):
     assert md.coSimulation.canGetAndSetFMUstate and md.fmiVersion in BUILDS
     with _fmu(fmu_path) as fm:
         assert fm.fmi_version == int(md.fmiVersion[0])
+        assert isinstance(fm, Simulator) and check_simulator(fm) is fm
+    # Simulator.from_fmu is the same adapter.
+    with Simulator.from_fmu(fmu_path, controls=CONTROLS, constraints=CONSTRAINTS,
+                            period=2 * math.pi) as fm:
+        assert isinstance(fm, FMUSimulator) and fm.output_names == []
 
 
 @pytest.mark.parametrize("k_lambda", [0.5, 0.8])
@@ -202,7 +209,9 @@ def test_bad_input_is_named(fmu_path):
 def test_black_box_trim_of_the_fmu_matches_harmonic_balance(fmu_path, k_lambda):
     """Issue 12 case d: the trim through the FMU gives the harmonic-balance controls (and so the
     Python version's) within 1e-6 rad."""
-    blackbox = pytest.importorskip("rotortrim.blackbox", reason="rotortrim.blackbox is not built yet")
     with _fmu(fmu_path, k_lambda) as fm:
-        res = blackbox.trim_black_box(fm)
+        res = trim_black_box(fm, tol=1e-8)
+    assert res.converged
     np.testing.assert_allclose(res.controls, hb.trim(k_lambda=k_lambda), atol=1e-6)
+    python = trim_black_box(ex.DelayedInflowBlade(k_lambda), tol=1e-8)
+    np.testing.assert_allclose(res.controls, python.controls, atol=1e-6)

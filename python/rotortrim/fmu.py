@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import DimensionError, InputError, ParameterError, RotortrimError, SimulationDiverged
+from .simulator import Simulator
 
 CONSTRAINT_KINDS = ("integral", "mean", "sample")
 
@@ -69,7 +70,7 @@ class _Token:
 REAL_TYPES = ("Real", "Float64")
 
 
-class FMUSimulator:
+class FMUSimulator(Simulator):
     """An FMI 2.0 or 3.0 co-simulation FMU as a ``Simulator``: controls are FMU inputs held over
     each period, constraints and outputs are FMU variables (scalar Real in FMI 2.0, Float64 in
     FMI 3.0).
@@ -83,7 +84,7 @@ class FMUSimulator:
     constraints : sequence of str
         The c FMU variables (Real) from which the constraint means come; see ``constraint_kind``
         and the module docstring.
-    outputs : sequence of str
+    outputs : sequence of str, optional
         The p FMU variables (Real) read at the end of each period (default none).
     period : float
         The period T in the FMU's time units (> 0).
@@ -110,11 +111,19 @@ class FMUSimulator:
     ``close()`` (or use it in a ``with`` block) to free the instance and its extracted files.
     """
 
-    def __init__(self, path, controls: Sequence[str], constraints: Sequence[str],
-                 outputs: Sequence[str] = (), period: float | None = None, targets=None,
+    def __init__(self, path, controls: Sequence[str] | None = None,
+                 constraints: Sequence[str] | None = None, outputs: Sequence[str] | None = (),
+                 period: float | None = None, targets=None,
                  constraint_kind: str = "integral", substeps: int = 1,
                  parameters: Mapping[str, float] | None = None, start_time: float = 0.0):
         fmpy = _fmpy()
+        if controls is None or constraints is None:
+            raise InputError("FMUSimulator needs controls=[FMU input names] and constraints=[FMU "
+                             "variable names] (constraints=[] for none)")
+        for what, names in (("controls", controls), ("constraints", constraints), ("outputs", outputs)):
+            if isinstance(names, str):
+                raise InputError(f"{what} must be a list of FMU variable names, not the str {names!r}")
+        outputs = () if outputs is None else outputs
         self._args = dict(path=str(path), controls=list(controls), constraints=list(constraints),
                           outputs=list(outputs), period=period,
                           targets=None if targets is None else np.asarray(targets, float).tolist(),

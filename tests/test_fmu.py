@@ -178,6 +178,10 @@ def test_sampled_constraints_converge_at_second_order(fmu_path):
             g, _ = fm.advance(theta)
         errs.append(abs(g[0] - ref[0]))
     assert 3.0 < errs[0] / errs[1] < 5.0, errs
+    # constraint_kind="mean" takes the variable's value at the period's end as the mean.
+    with _fmu(fmu_path, constraints=["beta"], targets=[0.05], constraint_kind="mean") as fm:
+        g, y = fm.advance(theta)
+    assert g[0] == y[0] and abs(g[0] - ref[0]) > 1e-4  # β(T), not the mean of β
 
 
 def test_bad_input_is_named(fmu_path):

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validate import positive_float, positive_int
-from .errors import SimulationDiverged, TrimNotConverged, noting
+from .errors import InputError, LinearAlgebraError, SimulationDiverged, TrimNotConverged, noting
 from .identify import Identification, default_observer_order, identify, realize, required_samples
 from .results import TrimResult
 from .riccati import dlqr
@@ -69,7 +69,9 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                    order: int | None = None, observer_order: int | None = None,
                    held_out: int = 2, seed: int = 0, reidentify: bool = True,
                    reidentify_threshold: float = 0.5, reidentify_window: int = 3,
-                   max_reidentifications: int = 5, raise_on_failure: bool = False,
+                   max_reidentifications: int = 5, stall_window: int = 5,
+                   reidentify_from: str = "experiment",
+                   raise_on_failure: bool = False,
                    progress: Progress | None = None) -> BlackBoxTrimResult:
     """Trim a :class:`~rotortrim.simulator.Simulator` from its trim errors and outputs alone.
 
@@ -81,9 +83,11 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
        It stops when max|e| and max|Δy| are below ``tol`` and the estimator predicts the next
        increment of e below ``tol`` too.
     4. When the one-step innovation exceeds ``reidentify_threshold`` times the measured
-       increment for ``reidentify_window`` periods running (and the error is still above
-       100 tol), the loop adds a dither of random signs to ΔΘ for as many periods as OKID
-       needs, re-identifies from those periods of its own data, and redesigns G and L.
+       increment for ``reidentify_window`` periods running, or the error level of the last
+       ``stall_window`` periods is not below 0.9 times that of the ``stall_window`` before
+       (the loop stopped converging), and the error is still above 100 tol, the loop adds a
+       dither of random signs to ΔΘ for 1.25 × as many periods as OKID needs, re-identifies
+       from those periods of its own data, and redesigns G and L there.
 
     Parameters
     ----------
@@ -110,6 +114,8 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
         sim = Simulator.from_model(sim, outputs=[], x0=x0)
         x0 = None
     check_simulator(sim)
+    if reidentify_from not in ("experiment", "loop"):
+        raise InputError(f"reidentify_from must be 'experiment' or 'loop', not {reidentify_from!r}")
     tol = positive_float(tol, "tol")
     max_periods = positive_int(max_periods, "max_periods")
     reidentify_window = positive_int(reidentify_window, "reidentify_window")
@@ -117,8 +123,6 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
     c, p_out = len(sim.constraint_names), len(sim.output_names)
     m = len(sim.control_names)
     if c == 0:
-        from .errors import InputError
-
         raise InputError("the simulator has no trim constraints: there is nothing to trim")
     d = np.asarray(sim.targets, dtype=float).reshape(-1)
     ident = identify(sim, x0=x0, controls0=controls0, periods=periods, amplitude=amplitude,
@@ -135,6 +139,13 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
     errors, dys, history, ratios = [], [], [], []
     dither_left, dither_u, dither_w, dither_amp = 0, [], [], 0.0
     redone = 0
+    periods_reidentify = 0
+    designed_at = 0
+    log = [{"period": 0, "order": ident.order, "amplitude": ident.amplitude,
+            "fit_residual": ident.fit_residual,
+            "closed_loop_spectral_radius": float(np.max(np.abs(lqr.closed_loop_eigenvalues))),
+            "multipliers": ident.multipliers}]
+    stall_window = positive_int(stall_window, "stall_window")
     converged = False
     k = 0
     for k in range(1, max_periods + 1):
@@ -147,7 +158,7 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                 g, y_new = advance(sim, theta, k)
         except SimulationDiverged as exc:
             exc.result = _result(sim, False, k - 1, history, errors, dys, tol, first, ident, Aa,
-                                 Ba, G, L, lqr, redone, ratios)
+                                 Ba, G, L, lqr, redone, ratios, log, periods_reidentify)
             raise
         e_new = g - d
         w = np.concatenate([e_new - e, y_new - y])
@@ -178,20 +189,61 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                 A, B, C, D, L = ident.A, ident.B, ident.C, ident.D, ident.L
                 sbar = ident.state_prediction.copy()
                 redone += 1
+                designed_at = len(ratios)
+                log.append({"period": k, "order": ident.order, "amplitude": dither_amp,
+                            "fit_residual": ident.fit_residual,
+                            "closed_loop_spectral_radius": float(np.max(np.abs(
+                                lqr.closed_loop_eigenvalues))),
+                            "multipliers": ident.multipliers})
             continue
         if level < tol and float(np.max(np.abs(C[:c] @ sbar))) < tol:
             converged = True
             break
-        if (reidentify and redone < max_reidentifications and len(ratios) >= reidentify_window
-                and min(ratios[-reidentify_window:]) > reidentify_threshold
+        since = len(ratios) - designed_at
+        W = reidentify_window
+        levels = np.array([max(float(np.max(np.abs(ee))), dd) for ee, dd in
+                           zip(errors[-2 * stall_window:], dys[-2 * stall_window:])])
+        # the prediction error grew: the realization no longer describes the loop
+        drift = since >= W and min(ratios[-W:]) > reidentify_threshold
+        # or the loop stopped converging (a design with too thin a margin for this point)
+        stall = (since >= 2 * stall_window
+                 and levels[stall_window:].max() > 0.9 * levels[:stall_window].max())
+        if (reidentify and redone < max_reidentifications and (drift or stall)
                 and level > 100 * tol):
-            q = c + p_out
-            dither_left = -(-5 * required_samples(m, q, p_obs) // 4)
-            recent = np.abs(np.diff(np.array(history[-reidentify_window - 1:]), axis=0))
-            dither_amp = max(amplitude, 0.3 * float(recent.max(initial=0.0)))
-            dither_u, dither_w = [], []
+            if reidentify_from == "loop":
+                q = c + p_out
+                dither_left = -(-5 * required_samples(m, q, p_obs) // 4)
+                recent = np.abs(np.diff(np.array(history[-reidentify_window - 1:]), axis=0))
+                dither_amp = max(amplitude, 0.3 * float(recent.max(initial=0.0)))
+                dither_u, dither_w = [], []
+            else:
+                try:
+                    new = identify(sim, controls0=theta, periods=periods, amplitude=amplitude,
+                                   order=order, observer_order=p_obs, held_out=held_out,
+                                   seed=seed + 1 + redone)
+                except (InputError, LinearAlgebraError) as exc:
+                    # the experiment ran but no model came of it: keep the design, stop trying
+                    log.append({"period": k, "failed": str(exc)})
+                    redone = max_reidentifications
+                    periods_reidentify += required_samples(m, c + p_out, p_obs)
+                    continue
+                ident = new
+                periods_reidentify += ident.periods
+                Aa, Ba, lqr = _design(ident, Q, R)
+                G = lqr.G
+                A, B, C, D, L = ident.A, ident.B, ident.C, ident.D, ident.L
+                theta = ident.controls.copy()
+                e, y = ident.last_error.copy(), ident.last_output.copy()
+                sbar = ident.state_prediction.copy()
+                redone += 1
+                designed_at = len(ratios)
+                log.append({"period": k, "order": ident.order, "amplitude": amplitude,
+                            "fit_residual": ident.fit_residual,
+                            "closed_loop_spectral_radius": float(np.max(np.abs(
+                                lqr.closed_loop_eigenvalues))),
+                            "multipliers": ident.multipliers})
     res = _result(sim, converged, k, history, errors, dys, tol, first, ident, Aa, Ba, G, L, lqr,
-                  redone, ratios)
+                  redone, ratios, log, periods_reidentify)
     if raise_on_failure and not converged:
         raise TrimNotConverged(f"black-box trim did not converge to {tol:g} in {k} flown periods "
                                f"(final error {res.error_level[-1]:.3e})", res)
@@ -199,12 +251,12 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
 
 
 def _result(sim, converged, k, history, errors, dys, tol, first, ident, Aa, Ba, G, L, lqr, redone,
-            ratios) -> BlackBoxTrimResult:
+            ratios, log, periods_reidentify=0) -> BlackBoxTrimResult:
     m = len(sim.control_names)
     c = len(sim.constraint_names)
     extra = {"closed_loop_spectral_radius": float(np.max(np.abs(lqr.closed_loop_eigenvalues))),
              "order": ident.order, "observer_order": ident.observer_order,
-             "prediction_error": first.prediction_error}
+             "prediction_error": first.prediction_error, "designs": log}
     res = BlackBoxTrimResult(
         model=getattr(sim, "name", None) or getattr(getattr(sim, "model", None), "name", None)
         or type(sim).__name__,
@@ -216,15 +268,16 @@ def _result(sim, converged, k, history, errors, dys, tol, first, ident, Aa, Ba, 
         state_names=[], parameters=dict(getattr(getattr(sim, "model", None), "parameters", {})
                                         or {}),
         measure=",".join(first.measured_names), observer="current", A=Aa, B=Ba, G=G, L=L,
-        extra=extra, identification=ident, periods_identify=first.periods, periods_flown=k,
+        extra=extra, identification=ident, periods_identify=first.periods + periods_reidentify,
+        periods_flown=k,
         reidentifications=redone, innovation_ratio=np.array(ratios),
     )
     # the identification is this trim's "Jacobian by some other method"
     names = {f.name for f in dataclasses.fields(res)}
     if "periods_jacobian" in names:
-        res.periods_jacobian = first.periods
+        res.periods_jacobian = res.periods_identify
     else:  # a TrimResult whose periods_simulated is a field
-        res.periods_simulated = first.periods + k
+        res.periods_simulated = res.periods_identify + k
     return res
 
 

@@ -1,0 +1,174 @@
+"""Identification from outputs (OKID + ERA) and the black-box auto-pilot (issue 12, cases a, b)."""
+
+import numpy as np
+import pytest
+import rotortrim
+from rotortrim.blackbox import trim_black_box
+from rotortrim.errors import InputError
+from rotortrim.identify import identify, required_samples
+from rotortrim.simulator import Simulator
+
+
+class LinearSim(Simulator):
+    """An exactly linear sampled system with hidden state and an unknown equilibrium:
+    x_{k+1} = Φ x_k + Γ Θ_k + f, g_k = H x_k + K Θ_k + h, y_k = S x_{k+1}."""
+
+    def __init__(self, phi, gam, H, K, S=None, seed=0):
+        rng = np.random.default_rng(seed)
+        self.phi, self.gam, self.H, self.K = phi, gam, H, K
+        n, m = gam.shape
+        self.S = np.zeros((0, n)) if S is None else S
+        self.f, self.h = rng.normal(size=n), rng.normal(size=H.shape[0])
+        self.x = rng.normal(size=n) * 0.1
+        self.period = 1.0
+        self.control_names = [f"u{i}" for i in range(m)]
+        self.constraint_names = [f"g{i}" for i in range(H.shape[0])]
+        self.output_names = [f"y{i}" for i in range(self.S.shape[0])]
+        self.targets = rng.normal(size=H.shape[0])
+
+    def advance(self, controls):
+        g = self.H @ self.x + self.K @ controls + self.h
+        self.x = self.phi @ self.x + self.gam @ controls + self.f
+        return g, self.S @ self.x
+
+    def trim_solution(self):
+        """Θ with a fixed point x* = Φx* + ΓΘ + f and H x* + KΘ + h = d (c = m)."""
+        n, m = self.gam.shape
+        M = np.block([[self.phi - np.eye(n), self.gam], [self.H, self.K]])
+        v = np.linalg.solve(M, np.concatenate([-self.f, self.targets - self.h]))
+        return v[n:]
+
+
+def random_system(multipliers, m, c, p=0, seed=1):
+    rng = np.random.default_rng(seed)
+    blocks = []
+    for z in multipliers:
+        if abs(z.imag) > 0:
+            blocks.append(np.array([[z.real, z.imag], [-z.imag, z.real]]))
+        else:
+            blocks.append(np.array([[z.real]]))
+    n = sum(b.shape[0] for b in blocks)
+    D = np.zeros((n, n))
+    i = 0
+    for b in blocks:
+        D[i:i + b.shape[0], i:i + b.shape[0]] = b
+        i += b.shape[0]
+    T = rng.normal(size=(n, n)) + 2 * np.eye(n)
+    phi = T @ D @ np.linalg.inv(T)
+    S = rng.normal(size=(p, n)) if p else None
+    return LinearSim(phi, rng.normal(size=(n, m)), rng.normal(size=(c, n)),
+                     rng.normal(size=(c, m)), S, seed=seed)
+
+
+def pair(z):
+    return [z] if z.imag == 0 else [z, np.conj(z)]
+
+
+@pytest.mark.parametrize("multipliers", [
+    [0.6 + 0.5j, -0.3 + 0j, 0.2 + 0.1j],  # stable
+    [-0.34 + 0.98j, 0.5 + 0j, 1.08 + 0j],  # unstable: a pair at |Λ| = 1.04 and a real 1.08
+])
+def test_identify_linear_system_exactly(multipliers):
+    sim = random_system(multipliers, m=2, c=2, p=1)
+    ident = identify(sim, amplitude=0.1, observer_order=4, seed=3)
+    truth = np.concatenate([pair(z) for z in multipliers])
+    assert ident.order == truth.size
+    for z in truth:
+        assert np.min(np.abs(ident.multipliers - z)) < 1e-8
+    # Markov parameters of the increments: D = [K; S Γ], C A^{k-1} B = [H; S Φ] Φ^{k-1} Γ
+    Cz = np.vstack([sim.H, sim.S @ sim.phi])
+    Dz = np.vstack([sim.K, sim.S @ sim.gam])
+    np.testing.assert_allclose(ident.D, Dz, atol=1e-9)
+    mk = ident.markov
+    for k in range(1, 8):
+        true = Cz @ np.linalg.matrix_power(sim.phi, k - 1) @ sim.gam
+        np.testing.assert_allclose(mk[k], true, atol=1e-8 * max(1, np.abs(true).max()))
+    assert ident.prediction_error < 1e-8
+    assert ident.periods == 1 + -(-5 * required_samples(2, 3, 4) // 4) + 2
+
+
+def test_black_box_trims_an_unstable_linear_system_from_outputs():
+    sim = random_system([-0.34 + 0.98j, 0.5 + 0j, 1.08 + 0j], m=2, c=2, seed=4)
+    res = trim_black_box(sim, amplitude=0.01, observer_order=4, tol=1e-10, max_periods=600)
+    assert res.converged
+    np.testing.assert_allclose(res.controls, sim.trim_solution(), atol=1e-9)
+    # the hidden state is periodic too
+    x = sim.x.copy()
+    sim.advance(res.controls)
+    assert np.max(np.abs(sim.x - x)) < 1e-8
+    assert res.periods_identify > 0 and res.periods_flown == res.iterations
+
+
+@pytest.mark.parametrize("source", ["experiment", "loop"])
+def test_reidentification_when_the_prediction_error_grows(source):
+    sim = random_system([0.6 + 0.3j, -0.4 + 0j], m=2, c=2, seed=5)
+    gam0, K0 = sim.gam.copy(), sim.K.copy()
+    calls = {"n": 0}
+    advance0 = sim.advance
+
+    def drifting(controls):
+        calls["n"] += 1
+        if calls["n"] == 40:  # the plant changes under the loop: the control effect drops
+            sim.gam, sim.K = 0.3 * gam0, 0.3 * K0
+        return advance0(controls)
+
+    sim.advance = drifting
+    res = trim_black_box(sim, amplitude=0.01, observer_order=3, tol=1e-10, max_periods=400,
+                         reidentify_from=source, reidentify_threshold=0.2)
+    assert calls["n"] > 40  # the change happened while flying
+    assert res.reidentifications >= 1
+    assert res.converged
+    np.testing.assert_allclose(res.controls, sim.trim_solution(), atol=1e-8)
+
+
+def test_identify_errors_name_the_problem():
+    sim = random_system([0.5 + 0j], m=1, c=1)
+    with pytest.raises(InputError, match="too few"):
+        identify(sim, periods=3, observer_order=2)
+    with pytest.raises(InputError, match="x0"):
+        identify(sim, x0=[0.0])
+    with pytest.raises(InputError, match="amplitude"):
+        identify(sim, amplitude=-1.0)
+    sim.constraint_names, sim.targets, sim.H, sim.K = [], np.zeros(0), np.zeros((0, 1)), np.zeros(
+        (0, 1))
+    with pytest.raises(InputError, match="measured quantities"):
+        identify(sim)
+    with pytest.raises(InputError, match="reidentify_from"):
+        trim_black_box(random_system([0.5 + 0j], m=1, c=1), reidentify_from="nowhere")
+
+
+# --- case a: flap-lag-torsion case 1 through Simulator.from_model(m, outputs=[]) --------------
+
+@pytest.fixture(scope="module")
+def case1():
+    m = rotortrim.models.get("flap-lag-torsion")
+    full = rotortrim.trim(m, tol=1e-8, max_periods=200)
+    return m, full
+
+
+def test_case_a_black_box_trim_matches_full_state(case1):
+    m, full = case1
+    sim = Simulator.from_model(m, outputs=[])
+    res = trim_black_box(sim, tol=1e-8, max_periods=200)
+    assert res.converged and full.converged
+    assert np.max(np.abs(res.controls - full.controls)) < 1e-6
+    # the identification replaces the full-state Jacobian: 2(n + m) periods by central
+    # differences; the target is fewer periods in total
+    n, mm = m.n_states, m.n_controls
+    total_full = full.iterations + 2 * (n + mm)
+    assert res.periods_identify + res.periods_flown < total_full
+    # the trim errors the loop measured are the simulator's: one more period at the final
+    # controls from where the simulation is gives the same small error
+    g, _ = sim.advance(res.controls)
+    assert np.max(np.abs(g - m.targets)) < 1e-7
+
+
+def test_case_a_multipliers_match_floquet_of_the_trimmed_orbit(case1):
+    m, full = case1
+    sim = Simulator.from_model(m, outputs=[], x0=full.x0)
+    ident = identify(sim, controls0=full.controls, amplitude=1e-7, observer_order=2)
+    truth = full.floquet.multipliers
+    assert ident.order >= 2
+    for z in ident.multipliers:
+        assert np.min(np.abs(truth - z)) < 1e-3, (z, truth)
+    assert ident.prediction_error < 1e-3

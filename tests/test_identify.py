@@ -172,3 +172,22 @@ def test_case_a_multipliers_match_floquet_of_the_trimmed_orbit(case1):
     for z in ident.multipliers:
         assert np.min(np.abs(truth - z)) < 1e-3, (z, truth)
     assert ident.prediction_error < 1e-3
+
+
+# --- case b: the unstable rotor (case 3) from the trim errors alone ---------------------------
+
+def test_case_b_unstable_rotor_local_trim_from_trim_errors():
+    """Case 3 (lag multipliers |Λ| = 1.0375) from the trim errors alone, *locally*: started on
+    the trimmed orbit with every control 1e-3 rad off. From Θ = 0 the black-box loop does not
+    converge (docs/black_box.md, "Limits": measured there)."""
+    m = rotortrim.models.get("flap-lag-torsion", omega_zeta=0.70, mu=0.4, dpl=-0.01)
+    newton = rotortrim.trim(m, method="newton", tol=1e-11)
+    assert newton.floquet.spectral_radius > 1.03  # the orbit is unstable
+    sim = Simulator.from_model(m, outputs=[], x0=newton.x0)
+    res = trim_black_box(sim, controls0=newton.controls + 1e-3, amplitude=1e-6, observer_order=3,
+                         tol=1e-7, max_periods=400, reidentify=False)
+    assert res.converged
+    assert np.max(np.abs(res.controls - newton.controls)) < 1e-6
+    # the identification saw the unstable lag pair
+    lag = newton.floquet.multipliers[0]
+    assert np.min(np.abs(res.identification.multipliers - lag)) < 1e-2

@@ -50,9 +50,10 @@ pub enum Error {
         valid: Vec<String>,
     },
     /// The simulation produced a non-finite state or left its bound.
-    #[error("simulation diverged at t = {t:.6} into the sampling interval: {reason}")]
+    #[error("simulation diverged in period {period} at t = {t:.6} into the sampling interval: {reason}")]
     Diverged {
-        /// Period index within the call, when the caller knows it (0 otherwise).
+        /// The caller's number of the sampling interval ([`crate::integrate::MapOptions::period`];
+        /// 0 when it gave none).
         period: usize,
         /// Time at which it was detected.
         t: f64,
@@ -60,11 +61,11 @@ pub enum Error {
         reason: String,
     },
     /// The model's own code failed.
-    #[error("model '{model}' failed at t = {t:.6} into the sampling interval: {source}")]
+    #[error("model '{model}' failed in period {period} at t = {t:.6} into the sampling interval: {source}")]
     Model {
         /// The model's name.
         model: String,
-        /// Period index.
+        /// The caller's number of the sampling interval (as for [`Error::Diverged`]).
         period: usize,
         /// Time of the failing call.
         t: f64,

@@ -28,6 +28,10 @@ pub struct MapOptions {
     pub samples_per_period: usize,
     /// Set from another thread to stop the computation with [`Error::Interrupted`].
     pub cancel: Option<Arc<AtomicBool>>,
+    /// The caller's number for this sampling interval (e.g. period k of a trim), carried into
+    /// [`Error::Diverged`] and [`Error::Model`]; 0 when the caller gives none. The integrators
+    /// cover one interval and cannot count the periods of a run themselves.
+    pub period: usize,
 }
 
 impl MapOptions {
@@ -128,18 +132,18 @@ fn check_inputs(model: &dyn Model, x0: &[f64], theta: &[f64]) -> Result<()> {
     Ok(())
 }
 
-fn model_err(model: &dyn Model, t: f64, e: crate::ModelError) -> Error {
-    Error::Model { model: model.name().to_string(), period: 0, t, source: e }
+fn model_err(model: &dyn Model, opts: &MapOptions, t: f64, e: crate::ModelError) -> Error {
+    Error::Model { model: model.name().to_string(), period: opts.period, t, source: e }
 }
 
-fn check_state(model: &dyn Model, x: &[f64], t: f64) -> Result<()> {
+fn check_state(model: &dyn Model, opts: &MapOptions, x: &[f64], t: f64) -> Result<()> {
     let bound = model.state_bound();
     for (i, v) in x.iter().enumerate() {
         if !v.is_finite() || v.abs() > bound {
             let names = model.state_names();
             let name = names.get(i).map(String::as_str).unwrap_or("?");
             return Err(Error::Diverged {
-                period: 0,
+                period: opts.period,
                 t,
                 reason: if v.is_finite() {
                     format!("state {name} = {v:.3e} exceeds the bound {bound:.1e}")
@@ -180,19 +184,19 @@ pub fn rk4_interval(
         let t = s as f64 * h;
         let th = t + 0.5 * h;
         let t1 = t + h;
-        model.rhs_and_constraints(t, x, theta, k1, g1).map_err(|e| model_err(model, t, e))?;
+        model.rhs_and_constraints(t, x, theta, k1, g1).map_err(|e| model_err(model, opts, t, e))?;
         for i in 0..n {
             stage[i] = x[i] + 0.5 * h * k1[i];
         }
-        model.rhs_and_constraints(th, stage, theta, k2, g2).map_err(|e| model_err(model, th, e))?;
+        model.rhs_and_constraints(th, stage, theta, k2, g2).map_err(|e| model_err(model, opts, th, e))?;
         for i in 0..n {
             stage[i] = x[i] + 0.5 * h * k2[i];
         }
-        model.rhs_and_constraints(th, stage, theta, k3, g3).map_err(|e| model_err(model, th, e))?;
+        model.rhs_and_constraints(th, stage, theta, k3, g3).map_err(|e| model_err(model, opts, th, e))?;
         for i in 0..n {
             stage[i] = x[i] + h * k3[i];
         }
-        model.rhs_and_constraints(t1, stage, theta, k4, g4).map_err(|e| model_err(model, t1, e))?;
+        model.rhs_and_constraints(t1, stage, theta, k4, g4).map_err(|e| model_err(model, opts, t1, e))?;
         if has_g {
             for i in 0..q.len() {
                 q[i] += h / 6.0 * (g1[i] + 2.0 * (g2[i] + g3[i]) + g4[i]);
@@ -201,7 +205,7 @@ pub fn rk4_interval(
         for i in 0..n {
             x[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
         }
-        check_state(model, x, t1)?;
+        check_state(model, opts, x, t1)?;
         visit(t1, x);
     }
     Ok(())
@@ -266,7 +270,7 @@ pub fn period_map_batch(model: &dyn Model, x0s: &[f64], thetas: &[f64], k: usize
     let mut kk: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n * k]);
     let mut kg: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; c * k]);
     let mut stage = vec![0.0; n * k];
-    let err = |t: f64, e| model_err(model, t, e);
+    let err = |t: f64, e| model_err(model, opts, t, e);
     for s in 0..steps {
         if opts.cancelled() {
             return Err(Error::Interrupted);
@@ -295,7 +299,7 @@ pub fn period_map_batch(model: &dyn Model, x0s: &[f64], thetas: &[f64], k: usize
             q[i] += h / 6.0 * (kg[0][i] + 2.0 * (kg[1][i] + kg[2][i]) + kg[3][i]);
         }
         for j in 0..k {
-            check_state(model, &x[j * n..(j + 1) * n], t + h)?;
+            check_state(model, opts, &x[j * n..(j + 1) * n], t + h)?;
         }
     }
     Ok((0..k)
@@ -376,7 +380,7 @@ pub fn period_map_tangent(
     let mut qt = vec![0.0; ck];
     let mut kg = vec![0.0; c];
     let mut kgt = vec![0.0; ck];
-    let err = |t: f64, e| model_err(model, t, e);
+    let err = |t: f64, e| model_err(model, opts, t, e);
     for step in 0..steps {
         if opts.cancelled() {
             return Err(Error::Interrupted);
@@ -419,7 +423,7 @@ pub fn period_map_tangent(
         }
         std::mem::swap(&mut x, &mut ax);
         std::mem::swap(&mut s, &mut as_);
-        check_state(model, &x, t + h)?;
+        check_state(model, opts, &x, t + h)?;
     }
     finish(model, opts, &mut x, &mut q, tau);
     qt.iter_mut().for_each(|v| *v /= tau);
@@ -514,6 +518,20 @@ mod tests {
         // β'' = 0 with a huge initial rate leaves the bound.
         let o = MapOptions::new();
         let r = period_map(&m, &[0.0, 1e6], &[0.0; 3], &o);
-        assert!(matches!(r, Err(Error::Diverged { .. })), "{r:?}");
+        assert!(matches!(r, Err(Error::Diverged { period: 0, .. })), "{r:?}");
+        // the caller's period number and the time reach the error, in every integrator
+        let o = MapOptions { period: 7, ..Default::default() };
+        let e = period_map(&m, &[0.0, 1e6], &[0.0; 3], &o).unwrap_err();
+        let Error::Diverged { period, t, .. } = &e else { panic!("{e:?}") };
+        let h = 2.0 * std::f64::consts::PI / 128.0;
+        assert_eq!(*period, 7);
+        // β = 1e6·t leaves the bound 1e6 at the end of the first step past t = 1
+        let first = (1.0 / h).floor() * h + h;
+        assert!((t - first).abs() < 1e-12, "{t} vs {first}");
+        assert!(e.to_string().contains(&format!("in period 7 at t = {first:.6}")), "{e}");
+        let b = period_map_batch(&m, &[0.0, 0.0, 0.0, 1e6], &[0.0; 6], 2, &o).unwrap_err();
+        assert!(matches!(b, Error::Diverged { period: 7, .. }), "{b:?}");
+        let j = crate::jacobian::jacobian(&m, &[0.0, 1e6], &[0.0; 3], &o, &crate::jacobian::FdOptions { difference: crate::jacobian::Difference::Exact, ..Default::default() }).unwrap_err();
+        assert!(matches!(j, Error::Diverged { period: 7, .. }), "{j:?}");
     }
 }

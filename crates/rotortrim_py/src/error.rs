@@ -2,6 +2,7 @@
 
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError};
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
 use rotor_core::Error;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -19,12 +20,48 @@ impl std::fmt::Display for PyCallbackError {
 }
 impl std::error::Error for PyCallbackError {}
 
-/// An instance of the exception class `class` of `rotortrim.errors`.
-pub(crate) fn raise(py: Python<'_>, class: &str, msg: String) -> PyErr {
-    let made = py
-        .import("rotortrim.errors")
-        .and_then(|m| m.getattr(class))
-        .and_then(|cls| cls.call1((msg.clone(),)));
+/// The exception classes of `rotortrim.errors` that the core's errors become.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Class {
+    Rotortrim,
+    Input,
+    Dimension,
+    Parameter,
+    LinearAlgebra,
+    Riccati,
+    SimulationDiverged,
+}
+
+impl Class {
+    const ALL: [Class; 7] = [Class::Rotortrim, Class::Input, Class::Dimension, Class::Parameter, Class::LinearAlgebra, Class::Riccati, Class::SimulationDiverged];
+    fn name(self) -> &'static str {
+        match self {
+            Class::Rotortrim => "RotortrimError",
+            Class::Input => "InputError",
+            Class::Dimension => "DimensionError",
+            Class::Parameter => "ParameterError",
+            Class::LinearAlgebra => "LinearAlgebraError",
+            Class::Riccati => "RiccatiError",
+            Class::SimulationDiverged => "SimulationDiverged",
+        }
+    }
+}
+
+/// The classes, imported from `rotortrim.errors` once per interpreter (in the order of
+/// [`Class::ALL`]).
+static CLASSES: PyOnceLock<Vec<Py<PyAny>>> = PyOnceLock::new();
+
+/// An instance of `class` of `rotortrim.errors` with message `msg` (a `RuntimeError` if that
+/// module cannot be imported, which only happens in a broken installation).
+pub(crate) fn raise(py: Python<'_>, class: Class, msg: String) -> PyErr {
+    let classes = CLASSES.get_or_try_init(py, || -> PyResult<Vec<Py<PyAny>>> {
+        let m = py.import("rotortrim.errors")?;
+        Class::ALL.iter().map(|c| m.getattr(c.name()).map(Bound::unbind)).collect()
+    });
+    let made = classes.and_then(|cls| {
+        let i = Class::ALL.iter().position(|c| *c == class).expect("every class is listed");
+        cls[i].bind(py).call1((msg.clone(),))
+    });
     match made {
         Ok(obj) => PyErr::from_value(obj),
         Err(_) => PyRuntimeError::new_err(msg),
@@ -32,29 +69,47 @@ pub(crate) fn raise(py: Python<'_>, class: &str, msg: String) -> PyErr {
 }
 
 /// Convert a core error into the matching exception of `rotortrim.errors`.
+///
+/// This is the one conversion of the bindings (`rotor_core::Error` and `PyErr` are both foreign
+/// to this crate, so the orphan rule forbids `impl From<rotor_core::Error> for PyErr`; use
+/// `.py()` ([`CoreResult`]) on a core result, or this function). A user's own Python exception raised
+/// inside their model comes back as itself, with a note naming the model, the period and the
+/// time.
 pub fn to_pyerr(e: Error) -> PyErr {
     Python::attach(|py| {
         let msg = e.to_string();
         match e {
-            Error::Dimension { .. } => raise(py, "DimensionError", msg),
-            Error::UnknownParameter { .. } | Error::UnknownModel { .. } => raise(py, "ParameterError", msg),
-            Error::InvalidValue { .. } => raise(py, "InputError", msg),
-            Error::Diverged { .. } => raise(py, "SimulationDiverged", msg),
-            Error::Riccati(_) => raise(py, "RiccatiError", msg),
-            Error::Linalg(_) => raise(py, "LinearAlgebraError", msg),
+            Error::Dimension { .. } => raise(py, Class::Dimension, msg),
+            Error::UnknownParameter { .. } | Error::UnknownModel { .. } => raise(py, Class::Parameter, msg),
+            Error::InvalidValue { .. } => raise(py, Class::Input, msg),
+            Error::Diverged { .. } => raise(py, Class::SimulationDiverged, msg),
+            Error::Riccati(_) => raise(py, Class::Riccati, msg),
+            Error::Linalg(_) => raise(py, Class::LinearAlgebra, msg),
             Error::Interrupted => PyKeyboardInterrupt::new_err("interrupted"),
             Error::Model { source, model, t, period } => match source.downcast::<PyCallbackError>() {
                 Ok(cb) => {
                     let err = cb.0;
-                    let note = format!("raised by model '{model}' in period {period} of the call at t = {t}");
+                    let note = format!("raised by model '{model}' in period {period} at t = {t} into the sampling interval");
                     let _ = err.value(py).call_method1("add_note", (note,));
                     err
                 }
-                Err(other) => raise(py, "SimulationDiverged", format!("model '{model}' failed in period {period} of the call at t = {t}: {other}")),
+                Err(other) => raise(py, Class::SimulationDiverged, format!("model '{model}' failed in period {period} at t = {t} into the sampling interval: {other}")),
             },
-            _ => raise(py, "RotortrimError", msg),
+            _ => raise(py, Class::Rotortrim, msg),
         }
     })
+}
+
+/// `.py()` on a core result: the error converted by [`to_pyerr`].
+pub trait CoreResult<T> {
+    /// The result with its error as the matching Python exception.
+    fn py(self) -> PyResult<T>;
+}
+
+impl<T> CoreResult<T> for rotor_core::Result<T> {
+    fn py(self) -> PyResult<T> {
+        self.map_err(to_pyerr)
+    }
 }
 
 fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
@@ -109,7 +164,7 @@ where
         (_, Some(signal)) => Err(signal),
         (Ok(Ok(v)), None) => Ok(v),
         (Ok(Err(e)), None) => Err(to_pyerr(e)),
-        (Err(p), None) => Err(Python::attach(|py| raise(py, "RotortrimError", format!("internal error (a bug in rotortrim, please report it): {}", panic_message(p))))),
+        (Err(p), None) => Err(Python::attach(|py| raise(py, Class::Rotortrim, format!("internal error (a bug in rotortrim, please report it): {}", panic_message(p))))),
     }
 }
 
@@ -124,6 +179,6 @@ where
     match py.detach(move || catch_unwind(AssertUnwindSafe(|| f(None)))) {
         Ok(Ok(v)) => Ok(v),
         Ok(Err(e)) => Err(to_pyerr(e)),
-        Err(p) => Err(raise(py, "RotortrimError", format!("internal error (a bug in rotortrim, please report it): {}", panic_message(p)))),
+        Err(p) => Err(raise(py, Class::Rotortrim, format!("internal error (a bug in rotortrim, please report it): {}", panic_message(p)))),
     }
 }

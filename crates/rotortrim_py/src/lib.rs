@@ -8,7 +8,7 @@ mod pymodel;
 mod user_model;
 
 use convert::{c_array, from_array1, mat_to_py, to_mat};
-use error::{run, run_inline, to_pyerr};
+use error::{run, run_inline, to_pyerr, CoreResult};
 use numpy::{Complex64, IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pymodel::PyModel;
@@ -23,8 +23,8 @@ type Arr1<'py> = Bound<'py, PyArray1<f64>>;
 type Arr2<'py> = Bound<'py, PyArray2<f64>>;
 type CArr1<'py> = Bound<'py, PyArray1<Complex64>>;
 
-fn map_options(steps_per_period: Option<usize>, samples_per_period: usize, cancel: Option<Arc<AtomicBool>>) -> MapOptions {
-    MapOptions { steps_per_period, samples_per_period, cancel }
+fn map_options(steps_per_period: Option<usize>, samples_per_period: usize, period: usize, cancel: Option<Arc<AtomicBool>>) -> MapOptions {
+    MapOptions { steps_per_period, samples_per_period, cancel, period }
 }
 
 /// Build a built-in model: `builtin_model(name, [(param, value), ...], constraints="")`
@@ -32,7 +32,7 @@ fn map_options(steps_per_period: Option<usize>, samples_per_period: usize, cance
 #[pyfunction]
 #[pyo3(signature = (name, params, constraints=""))]
 fn builtin_model(name: &str, params: Vec<(String, f64)>, constraints: &str) -> PyResult<PyModel> {
-    let m = rotor_core::models::builtin(name, &params, constraints).map_err(to_pyerr)?;
+    let m = rotor_core::models::builtin(name, &params, constraints).py()?;
     Ok(PyModel::new(Arc::from(m)))
 }
 
@@ -54,8 +54,9 @@ fn catalogue() -> Vec<(String, String, Vec<String>, Vec<(String, Option<f64>, f6
 }
 
 /// One sampling interval: returns (x(τ), g) with g the time averages of the constraint integrands.
+/// `period` is the caller's number of the interval, carried into the error messages.
 #[pyfunction]
-#[pyo3(signature = (model, x0, theta, steps_per_period=None, samples_per_period=1))]
+#[pyo3(signature = (model, x0, theta, steps_per_period=None, samples_per_period=1, period=0))]
 fn period_map<'py>(
     py: Python<'py>,
     model: PyRef<'py, PyModel>,
@@ -63,11 +64,12 @@ fn period_map<'py>(
     theta: PyReadonlyArray1<'py, f64>,
     steps_per_period: Option<usize>,
     samples_per_period: usize,
+    period: usize,
 ) -> PyResult<(Arr1<'py>, Arr1<'py>)> {
     let (x0, th) = (from_array1(&x0), from_array1(&theta));
     let m = model.inner.clone();
     let work = move |cancel| {
-        let o = map_options(steps_per_period, samples_per_period, cancel);
+        let o = map_options(steps_per_period, samples_per_period, period, cancel);
         integrate::period_map(m.as_ref(), &x0, &th, &o)
     };
     // a built-in (native, tangent-providing) model's period of < ~1e5 state-steps takes < ~10 ms
@@ -82,7 +84,7 @@ fn period_map<'py>(
 
 /// One sampling interval with dense output: (t, X (len × n), x(τ), g).
 #[pyfunction]
-#[pyo3(signature = (model, x0, theta, steps_per_period=None, samples_per_period=1))]
+#[pyo3(signature = (model, x0, theta, steps_per_period=None, samples_per_period=1, period=0))]
 fn trajectory<'py>(
     py: Python<'py>,
     model: PyRef<'py, PyModel>,
@@ -90,12 +92,13 @@ fn trajectory<'py>(
     theta: PyReadonlyArray1<'py, f64>,
     steps_per_period: Option<usize>,
     samples_per_period: usize,
+    period: usize,
 ) -> PyResult<(Arr1<'py>, Arr2<'py>, Arr1<'py>, Arr1<'py>)> {
     let (x0, th) = (from_array1(&x0), from_array1(&theta));
     let n = x0.len();
     let m = model.inner.clone();
     let tr = run(py, move |cancel| {
-        let o = map_options(steps_per_period, samples_per_period, cancel);
+        let o = map_options(steps_per_period, samples_per_period, period, cancel);
         integrate::trajectory(m.as_ref(), &x0, &th, &o)
     })?;
     let rows = tr.t.len();
@@ -106,7 +109,7 @@ fn trajectory<'py>(
 /// Jacobian of F = [x(τ) − x0; g − d] (finite differences, or `exact` through the RK4 stages):
 /// returns (J, F, x(τ), g).
 #[pyfunction]
-#[pyo3(signature = (model, x0, theta, steps_per_period=None, samples_per_period=1, central=true, rel_step=None, serial=false, threads=None, exact=false))]
+#[pyo3(signature = (model, x0, theta, steps_per_period=None, samples_per_period=1, central=true, rel_step=None, serial=false, threads=None, exact=false, period=0))]
 #[allow(clippy::too_many_arguments)]
 fn jacobian<'py>(
     py: Python<'py>,
@@ -120,11 +123,12 @@ fn jacobian<'py>(
     serial: bool,
     threads: Option<usize>,
     exact: bool,
+    period: usize,
 ) -> PyResult<(Arr2<'py>, Arr1<'py>, Arr1<'py>, Arr1<'py>)> {
     let (x0, th) = (from_array1(&x0), from_array1(&theta));
     let m = model.inner.clone();
     let jac = run(py, move |cancel| {
-        let o = map_options(steps_per_period, samples_per_period, cancel);
+        let o = map_options(steps_per_period, samples_per_period, period, cancel);
         let difference = match (exact, central) {
             (true, _) => Difference::Exact,
             (false, true) => Difference::Central,
@@ -139,7 +143,7 @@ fn jacobian<'py>(
 /// (A, B) of the paper's Eq. (11) from a Jacobian and the number of states.
 #[pyfunction]
 fn discrete_model<'py>(py: Python<'py>, j: PyReadonlyArray2<'py, f64>, n_states: usize) -> PyResult<(Arr2<'py>, Arr2<'py>)> {
-    let (a, b) = discrete::discrete_model(to_mat(&j).as_ref(), n_states).map_err(to_pyerr)?;
+    let (a, b) = discrete::discrete_model(to_mat(&j).as_ref(), n_states).py()?;
     Ok((mat_to_py(py, a.as_ref()), mat_to_py(py, b.as_ref())))
 }
 
@@ -191,20 +195,22 @@ fn observer_gain<'py>(
 #[pyfunction]
 fn place_poles<'py>(py: Python<'py>, a: PyReadonlyArray2<'py, f64>, b: PyReadonlyArray2<'py, f64>, poles: PyReadonlyArray1<'py, Complex64>) -> PyResult<Arr2<'py>> {
     let poles: Vec<Complex64> = poles.as_array().iter().copied().collect();
-    let g = place::place(to_mat(&a).as_ref(), to_mat(&b).as_ref(), &poles).map_err(to_pyerr)?;
+    let g = place::place(to_mat(&a).as_ref(), to_mat(&b).as_ref(), &poles).py()?;
     Ok(mat_to_py(py, g.as_ref()))
 }
 
 /// Floquet decomposition of a monodromy matrix: (multipliers, eigenvectors, exponents).
 #[pyfunction]
 fn floquet<'py>(py: Python<'py>, phi: PyReadonlyArray2<'py, f64>, interval: f64) -> PyResult<(CArr1<'py>, Bound<'py, PyArray2<Complex64>>, CArr1<'py>)> {
-    let f = Floquet::new(to_mat(&phi).as_ref(), interval).map_err(to_pyerr)?;
+    let f = Floquet::new(to_mat(&phi).as_ref(), interval).py()?;
     let n = f.multipliers.len();
     let v = numpy::ndarray::Array2::from_shape_fn((n, n), |(i, j)| f.eigenvectors[(i, j)]);
     Ok((c_array(py, &f.multipliers), v.into_pyarray(py), c_array(py, &f.exponents)))
 }
 
-/// A function that panics, so that tests can check a panic becomes an exception.
+/// A function that panics, so that tests can check a panic becomes an exception. Built only with
+/// the cargo feature `test-hooks` (`maturin develop -F test-hooks`).
+#[cfg(feature = "test-hooks")]
 #[pyfunction]
 fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
     run(py, |_| -> rotor_core::Result<()> { panic!("deliberate panic for the test suite") })
@@ -224,6 +230,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(observer_gain, m)?)?;
     m.add_function(wrap_pyfunction!(place_poles, m)?)?;
     m.add_function(wrap_pyfunction!(floquet, m)?)?;
+    #[cfg(feature = "test-hooks")]
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add_function(wrap_pyfunction!(user_model::python_model, m)?)?;
     m.add_function(wrap_pyfunction!(user_model::cfunc_model, m)?)?;

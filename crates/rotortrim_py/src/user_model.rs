@@ -8,7 +8,7 @@
 //! `SimulationDiverged`). A numba model is `rotor_core::cmodel::CModel` on the cfunc's address,
 //! called without the GIL, in parallel.
 
-use crate::error::{raise, to_pyerr, PyCallbackError};
+use crate::error::{raise, to_pyerr, Class, CoreResult, PyCallbackError};
 use crate::pymodel::PyModel;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
@@ -86,7 +86,7 @@ impl PyUserModel {
             let what = format!("the value returned by {} of model '{}'", which.name(), self.spec.name);
             let kind = ret.get_type().name().map(|s| s.to_string()).unwrap_or_default();
             let arr = as_float_array(py, ret).map_err(|e| {
-                let err = raise(py, "InputError", format!("{what} is not an array of numbers (found {kind}): {e}"));
+                let err = raise(py, Class::Input, format!("{what} is not an array of numbers (found {kind}): {e}"));
                 err.set_cause(py, Some(e));
                 callback(err)
             })?;
@@ -99,7 +99,7 @@ impl PyUserModel {
             if !ok {
                 let expected = if self.vectorized { shape_str(&[rows, k]) } else { shape_str(&[rows]) };
                 let msg = format!("incompatible dimensions of {what}; expected {expected} but found {}", shape_str(&found));
-                return Err(callback(raise(py, "DimensionError", msg)));
+                return Err(callback(raise(py, Class::Dimension, msg)));
             }
             let ro = arr.readonly();
             let v = ro.as_array();
@@ -229,7 +229,7 @@ fn spec(
     if let Some(v) = meta.default_periods {
         s.default_periods = v;
     }
-    s.validated().map_err(to_pyerr)
+    s.validated().py()
 }
 
 /// A model on Python callables `rhs(t, x, theta)` and `constraints(t, x, theta)`.
@@ -321,6 +321,6 @@ pub fn cfunc_model(
     let constraints = constraints_address.map(|a| as_fn(a, "constraints address")).transpose()?;
     // SAFETY: `owner` keeps the compiled code alive; numba cfuncs in nopython mode are reentrant
     // and touch only the lengths of their arguments that the caller declared.
-    let model = unsafe { CModel::new(spec, rhs, constraints, Some(Box::new(owner))) }.map_err(to_pyerr)?;
+    let model = unsafe { CModel::new(spec, rhs, constraints, Some(Box::new(owner))) }.py()?;
     Ok(PyModel::new(Arc::new(model)))
 }

@@ -8,7 +8,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use faer::Mat;
 use rotor_core::discrete::discrete_model;
 use rotor_core::integrate::{period_map, MapOptions};
-use rotor_core::jacobian::{jacobian, residual, Difference, FdOptions};
+use rotor_core::jacobian::{jacobian, residual, Difference, JacobianOptions};
 use rotor_core::models::builtin;
 use rotor_core::riccati::dlqr;
 use rotor_core::Model;
@@ -45,10 +45,10 @@ fn bench_jacobian(c: &mut Criterion) {
         let m = model(name, &[]);
         let (x0, th) = point(m.as_ref());
         for (label, fd) in [
-            ("central-serial", FdOptions { serial: true, ..Default::default() }),
-            ("central-parallel", FdOptions::default()),
-            ("exact-serial", FdOptions { serial: true, difference: Difference::Exact, ..Default::default() }),
-            ("exact-parallel", FdOptions { difference: Difference::Exact, ..Default::default() }),
+            ("central-serial", JacobianOptions { serial: true, ..Default::default() }),
+            ("central-parallel", JacobianOptions::default()),
+            ("exact-serial", JacobianOptions { serial: true, difference: Difference::Exact, ..Default::default() }),
+            ("exact-parallel", JacobianOptions { difference: Difference::Exact, ..Default::default() }),
         ] {
             g.bench_function(BenchmarkId::new(name, label), |b| b.iter(|| jacobian(m.as_ref(), black_box(&x0), &th, &map, &fd).unwrap()));
         }
@@ -86,7 +86,7 @@ fn bench_dare(c: &mut Criterion) {
 
 /// The auto-pilot of the paper on the Rust API: one Jacobian at the initial guess, the LQR gain
 /// with unit weights, then ΔΘ = −G Z once per period until max|Z| < tol. Returns the periods.
-fn autopilot(m: &dyn Model, fd: &FdOptions, tol: f64) -> usize {
+fn autopilot(m: &dyn Model, fd: &JacobianOptions, tol: f64) -> usize {
     let (n, nc) = (m.n_states(), m.n_controls());
     let map = MapOptions::new();
     let mut x = vec![0.0; n];
@@ -113,7 +113,7 @@ fn autopilot(m: &dyn Model, fd: &FdOptions, tol: f64) -> usize {
 }
 
 /// Newton periodic shooting on F(x0, Θ) = 0 with the same Jacobian. Returns the iterations.
-fn newton(m: &dyn Model, fd: &FdOptions, tol: f64) -> usize {
+fn newton(m: &dyn Model, fd: &JacobianOptions, tol: f64) -> usize {
     let (n, nc) = (m.n_states(), m.n_controls());
     let map = MapOptions::new();
     let mut v = vec![0.0; n + nc];
@@ -133,8 +133,8 @@ fn bench_trim(c: &mut Criterion) {
     let mut g = c.benchmark_group("trim-case1");
     g.sample_size(10);
     let m = model("flap-lag-torsion", &[]);
-    let central = FdOptions::default();
-    let exact = FdOptions { difference: Difference::Exact, ..Default::default() };
+    let central = JacobianOptions::default();
+    let exact = JacobianOptions { difference: Difference::Exact, ..Default::default() };
     g.bench_function("autopilot-central", |b| b.iter(|| autopilot(m.as_ref(), &central, 1e-6)));
     g.bench_function("autopilot-exact", |b| b.iter(|| autopilot(m.as_ref(), &exact, 1e-6)));
     g.bench_function("newton-central", |b| b.iter(|| newton(m.as_ref(), &central, 1e-6)));

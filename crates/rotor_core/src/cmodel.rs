@@ -165,7 +165,7 @@ impl Model for CModel {
 mod tests {
     use super::*;
     use crate::integrate::{period_map, MapOptions};
-    use crate::jacobian::{jacobian, FdOptions};
+    use crate::jacobian::{jacobian, JacobianOptions};
     use crate::models::flap::Flap;
 
     /// The flap model's right-hand side at its default parameters, as a C function.
@@ -215,8 +215,8 @@ mod tests {
         let c = unsafe { CModel::new(flap_spec(), flap_rhs, Some(flap_g), None) }.unwrap();
         let f = Flap::new(&[]).unwrap();
         let (x0, th) = ([0.01, -0.02], [0.1, 0.01, -0.02]);
-        let jc = jacobian(&c, &x0, &th, &MapOptions::new(), &FdOptions::default()).unwrap();
-        let jf = jacobian(&f, &x0, &th, &MapOptions::new(), &FdOptions::default()).unwrap();
+        let jc = jacobian(&c, &x0, &th, &MapOptions::new(), &JacobianOptions::default()).unwrap();
+        let jf = jacobian(&f, &x0, &th, &MapOptions::new(), &JacobianOptions::default()).unwrap();
         assert!((&jc.j - &jf.j).norm_max() < 1e-12);
     }
 

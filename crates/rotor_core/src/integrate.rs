@@ -531,7 +531,7 @@ mod tests {
         assert!(e.to_string().contains(&format!("in period 7 at t = {first:.6}")), "{e}");
         let b = period_map_batch(&m, &[0.0, 0.0, 0.0, 1e6], &[0.0; 6], 2, &o).unwrap_err();
         assert!(matches!(b, Error::Diverged { period: 7, .. }), "{b:?}");
-        let j = crate::jacobian::jacobian(&m, &[0.0, 1e6], &[0.0; 3], &o, &crate::jacobian::FdOptions { difference: crate::jacobian::Difference::Exact, ..Default::default() }).unwrap_err();
+        let j = crate::jacobian::jacobian(&m, &[0.0, 1e6], &[0.0; 3], &o, &crate::jacobian::JacobianOptions { difference: crate::jacobian::Difference::Exact, ..Default::default() }).unwrap_err();
         assert!(matches!(j, Error::Diverged { period: 7, .. }), "{j:?}");
     }
 }

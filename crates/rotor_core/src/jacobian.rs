@@ -35,10 +35,11 @@ pub enum Difference {
 /// Columns per parallel chunk of the exact Jacobian.
 pub const EXACT_CHUNK: usize = 16;
 
-/// How to difference.
+/// How to compute the Jacobian: by which difference (or exactly), with which step, on how many
+/// threads.
 #[derive(Debug, Clone, Default)]
-pub struct FdOptions {
-    /// Forward or central.
+pub struct JacobianOptions {
+    /// Forward or central differences, or the exact derivative of the RK4 map.
     pub difference: Difference,
     /// Multiplies the default relative step (√ε forward, ∛ε central); `None` = 1.
     pub rel_step: Option<f64>,
@@ -47,6 +48,11 @@ pub struct FdOptions {
     /// Threads for the columns; `None` uses rayon's global pool (`RAYON_NUM_THREADS`).
     pub threads: Option<usize>,
 }
+
+/// The old name of [`JacobianOptions`] (it also selects the exact Jacobian, which is no
+/// finite difference).
+#[deprecated(since = "0.1.0", note = "renamed JacobianOptions")]
+pub type FdOptions = JacobianOptions;
 
 /// The Jacobian and the map at the base point.
 #[derive(Debug, Clone)]
@@ -68,7 +74,7 @@ pub fn residual(model: &dyn Model, x0: &[f64], s: &Sample) -> Vec<f64> {
 }
 
 /// The Jacobian of the period map by finite differences; see the module docs for the step rule.
-pub fn jacobian(model: &dyn Model, x0: &[f64], theta: &[f64], map: &MapOptions, fd: &FdOptions) -> Result<Jacobian> {
+pub fn jacobian(model: &dyn Model, x0: &[f64], theta: &[f64], map: &MapOptions, fd: &JacobianOptions) -> Result<Jacobian> {
     let (n, m, c) = (model.n_states(), model.n_controls(), model.n_constraints());
     if x0.len() != n {
         return Err(Error::length("x0", n, x0.len()));
@@ -128,7 +134,7 @@ pub fn jacobian(model: &dyn Model, x0: &[f64], theta: &[f64], map: &MapOptions, 
 }
 
 /// The exact Jacobian through the RK4 stages; see the module docs.
-fn exact_jacobian(model: &dyn Model, x0: &[f64], theta: &[f64], map: &MapOptions, fd: &FdOptions) -> Result<Jacobian> {
+fn exact_jacobian(model: &dyn Model, x0: &[f64], theta: &[f64], map: &MapOptions, fd: &JacobianOptions) -> Result<Jacobian> {
     let (n, m, c) = (model.n_states(), model.n_controls(), model.n_constraints());
     let nv = n + m;
     let chunk = if fd.serial { nv.max(1) } else { EXACT_CHUNK };
@@ -190,7 +196,7 @@ fn pool(t: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> {
 }
 
 /// Integrate many [x0; Θ] points: in lockstep for batch-preferring models, else in parallel.
-pub fn integrate_points(model: &dyn Model, points: &[Vec<f64>], n: usize, map: &MapOptions, fd: &FdOptions) -> Result<Vec<Sample>> {
+pub fn integrate_points(model: &dyn Model, points: &[Vec<f64>], n: usize, map: &MapOptions, fd: &JacobianOptions) -> Result<Vec<Sample>> {
     if model.prefers_batch() {
         let k = points.len();
         let m = model.n_controls();
@@ -223,10 +229,10 @@ mod tests {
         let map = MapOptions::new();
         let x0 = [0.02, 0.01];
         let th = [0.1, -0.01, 0.02];
-        let c = jacobian(&m, &x0, &th, &map, &FdOptions::default()).unwrap();
-        let s = jacobian(&m, &x0, &th, &map, &FdOptions { serial: true, ..Default::default() }).unwrap();
-        let t1 = jacobian(&m, &x0, &th, &map, &FdOptions { threads: Some(1), ..Default::default() }).unwrap();
-        let f = jacobian(&m, &x0, &th, &map, &FdOptions { difference: Difference::Forward, ..Default::default() }).unwrap();
+        let c = jacobian(&m, &x0, &th, &map, &JacobianOptions::default()).unwrap();
+        let s = jacobian(&m, &x0, &th, &map, &JacobianOptions { serial: true, ..Default::default() }).unwrap();
+        let t1 = jacobian(&m, &x0, &th, &map, &JacobianOptions { threads: Some(1), ..Default::default() }).unwrap();
+        let f = jacobian(&m, &x0, &th, &map, &JacobianOptions { difference: Difference::Forward, ..Default::default() }).unwrap();
         assert_eq!(c.j, s.j);
         assert_eq!(c.j, t1.j);
         assert_eq!((c.j.nrows(), c.j.ncols()), (5, 5));
@@ -234,12 +240,12 @@ mod tests {
         assert!(diff < 1e-6, "forward vs central {diff}");
         // flap is linear: the control columns are exact up to round-off in either scheme.
         let th2 = [0.2, 0.0, 0.0];
-        let c2 = jacobian(&m, &x0, &th2, &map, &FdOptions::default()).unwrap();
+        let c2 = jacobian(&m, &x0, &th2, &map, &JacobianOptions::default()).unwrap();
         assert!((&c.j - &c2.j).norm_max() < 1e-8);
     }
 
-    fn exact() -> FdOptions {
-        FdOptions { difference: Difference::Exact, ..Default::default() }
+    fn exact() -> JacobianOptions {
+        JacobianOptions { difference: Difference::Exact, ..Default::default() }
     }
 
     #[test]
@@ -250,7 +256,7 @@ mod tests {
         let map = MapOptions::new();
         let (x0, th) = ([0.02, 0.01], [0.1, -0.01, 0.02]);
         let ex = jacobian(&m, &x0, &th, &map, &exact()).unwrap();
-        let big = jacobian(&m, &x0, &th, &map, &FdOptions { difference: Difference::Forward, rel_step: Some(1.0 / f64::EPSILON.sqrt()), ..Default::default() }).unwrap();
+        let big = jacobian(&m, &x0, &th, &map, &JacobianOptions { difference: Difference::Forward, rel_step: Some(1.0 / f64::EPSILON.sqrt()), ..Default::default() }).unwrap();
         let d = (&ex.j - &big.j).norm_max();
         assert!(d < 1e-13, "exact vs unit-step difference {d}");
         // the base point is the map's value
@@ -259,7 +265,7 @@ mod tests {
             assert!((a - b).abs() < 1e-15);
         }
         // serial, chunked and single-thread runs agree exactly
-        let ser = jacobian(&m, &x0, &th, &map, &FdOptions { serial: true, ..exact() }).unwrap();
+        let ser = jacobian(&m, &x0, &th, &map, &JacobianOptions { serial: true, ..exact() }).unwrap();
         assert_eq!(ser.j, ex.j);
         assert_eq!(ser.f, ex.f);
     }
@@ -273,11 +279,11 @@ mod tests {
         for set in ["coning", "thrust"] {
             let m = FlapLagTorsion::new(&[], set).unwrap();
             let ex = jacobian(&m, &x0, &th, &map, &exact()).unwrap();
-            let ce = jacobian(&m, &x0, &th, &map, &FdOptions::default()).unwrap();
+            let ce = jacobian(&m, &x0, &th, &map, &JacobianOptions::default()).unwrap();
             let d = (&ex.j - &ce.j).norm_max();
             assert!(d < 1e-8, "{set}: exact vs central {d}");
             // chunked in parallel = one chunk serially
-            let ser = jacobian(&m, &x0, &th, &map, &FdOptions { serial: true, ..exact() }).unwrap();
+            let ser = jacobian(&m, &x0, &th, &map, &JacobianOptions { serial: true, ..exact() }).unwrap();
             assert!((&ser.j - &ex.j).norm_max() < 1e-15);
         }
     }

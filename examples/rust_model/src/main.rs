@@ -20,7 +20,7 @@ use faer::Mat;
 use rotor_core::discrete::discrete_model;
 use rotor_core::floquet::Floquet;
 use rotor_core::integrate::{period_map, MapOptions};
-use rotor_core::jacobian::{jacobian, FdOptions};
+use rotor_core::jacobian::{jacobian, JacobianOptions};
 use rotor_core::riccati::dlqr;
 use rotor_core::{Model, ModelError, ModelSpec};
 use std::f64::consts::PI;
@@ -65,7 +65,7 @@ fn norm(v: &[f64]) -> f64 {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = Mathieu::new(1.0, 0.3, 0.02)?;
-    let (n, map, fd) = (model.n_states(), MapOptions::new(), FdOptions::default());
+    let (n, map, fd) = (model.n_states(), MapOptions::new(), JacobianOptions::default());
     let mut ok = true;
     let mut check = |what: &str, pass: bool| {
         println!("  [{}] {what}", if pass { "ok" } else { "FAILED" });

@@ -489,7 +489,7 @@ impl Model for FlapLagTorsion {
 mod tests {
     use super::*;
     use crate::integrate::{period_map, trajectory, MapOptions};
-    use crate::jacobian::{jacobian, FdOptions};
+    use crate::jacobian::{jacobian, JacobianOptions};
     use crate::models::flap::Flap;
     use faer::Mat;
 
@@ -692,7 +692,7 @@ mod tests {
     /// return (x0, Θ, Φ).
     fn trim(m: &dyn Model) -> (Vec<f64>, Vec<f64>, Mat<f64>) {
         let map = MapOptions::new();
-        let fd = FdOptions::default();
+        let fd = JacobianOptions::default();
         let params = m.parameters();
         let get = |n: &str| params.iter().find(|(k, _)| k == n).unwrap().1;
         let (mu, lam) = (get("mu"), get("lam"));
@@ -744,7 +744,7 @@ mod tests {
         let (x0, th, _) = trim(&m);
         for (steps, tol) in [(512, 1e-4), (2048, 1e-6)] {
             let map = MapOptions { steps_per_period: Some(steps), ..Default::default() };
-            let jac = jacobian(&m, &x0, &th, &map, &FdOptions::default()).unwrap();
+            let jac = jacobian(&m, &x0, &th, &map, &JacobianOptions::default()).unwrap();
             let phi = crate::discrete::monodromy(jac.j.as_ref(), 6);
             let det = crate::linalg::eigenvalues(phi.as_ref()).unwrap().iter().fold(faer::c64::new(1.0, 0.0), |p, z| p * z);
             let traj = trajectory(&m, &x0, &th, &map).unwrap();

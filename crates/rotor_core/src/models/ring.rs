@@ -201,7 +201,7 @@ impl Model for Ring {
 mod tests {
     use super::*;
     use crate::integrate::MapOptions;
-    use crate::jacobian::{jacobian, Difference, FdOptions};
+    use crate::jacobian::{jacobian, Difference, JacobianOptions};
 
     fn ring(n: f64) -> Ring {
         Ring::new(&[("n".into(), n)]).unwrap()
@@ -225,8 +225,8 @@ mod tests {
         let x0: Vec<f64> = (0..16).map(|i| 0.05 * ((i as f64) * 0.7).sin()).collect();
         let th = [0.1, -0.05, 0.02];
         let map = MapOptions::new();
-        let fd = jacobian(&m, &x0, &th, &map, &FdOptions::default()).unwrap();
-        let ex = jacobian(&m, &x0, &th, &map, &FdOptions { difference: Difference::Exact, ..Default::default() }).unwrap();
+        let fd = jacobian(&m, &x0, &th, &map, &JacobianOptions::default()).unwrap();
+        let ex = jacobian(&m, &x0, &th, &map, &JacobianOptions { difference: Difference::Exact, ..Default::default() }).unwrap();
         let d = (&fd.j - &ex.j).norm_max();
         assert!(d < 1e-8, "exact vs central {d}");
         let phi = crate::discrete::monodromy(ex.j.as_ref(), 16);

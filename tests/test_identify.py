@@ -5,7 +5,7 @@ import pytest
 import rotortrim
 from rotortrim.blackbox import trim_black_box
 from rotortrim.errors import InputError
-from rotortrim.identify import identify, required_samples
+from rotortrim.identify import identify, identify_pulses, required_samples
 from rotortrim.simulator import Simulator
 
 
@@ -30,6 +30,12 @@ class LinearSim(Simulator):
         g = self.H @ self.x + self.K @ controls + self.h
         self.x = self.phi @ self.x + self.gam @ controls + self.f
         return g, self.S @ self.x
+
+    def save(self):
+        return self.x.copy()
+
+    def restore(self, token):
+        self.x = token.copy()
 
     def trim_solution(self):
         """Θ with a fixed point x* = Φx* + ΓΘ + f and H x* + KΘ + h = d (c = m)."""
@@ -121,6 +127,29 @@ def test_reidentification_when_the_prediction_error_grows(source):
     np.testing.assert_allclose(res.controls, sim.trim_solution(), atol=1e-8)
 
 
+def test_pulse_identification_exact_on_an_unstable_linear_system():
+    """Pulses from one saved state: the free response (here growing, |Λ| = 1.08) cancels in
+    the differences, and the Markov parameters come out exactly."""
+    sim = random_system([-0.34 + 0.98j, 0.5 + 0j, 1.08 + 0j], m=2, c=2, p=1, seed=6)
+    sim.x = sim.x * 100  # a large transient under way
+    ident = identify_pulses(sim, amplitude=0.1, hankel=4, threshold=1e-10)
+    truth = np.concatenate([pair(z) for z in [-0.34 + 0.98j, 0.5 + 0j, 1.08 + 0j]])
+    assert ident.order == truth.size
+    for z in truth:
+        assert np.min(np.abs(ident.multipliers - z)) < 1e-8
+    Cz = np.vstack([sim.H, sim.S @ sim.phi])
+    for k in range(1, 10):
+        true = Cz @ np.linalg.matrix_power(sim.phi, k - 1) @ sim.gam
+        np.testing.assert_allclose(ident.markov[k], true, atol=1e-8 * max(1, np.abs(true).max()))
+    assert ident.periods == 1 + 3 * 9
+    # the simulator is back at the saved state, and the estimated hidden increment predicts the
+    # next measured increment with the controls held
+    before = np.concatenate([ident.last_error, ident.last_output])
+    g, y = sim.advance(ident.controls)
+    w = np.concatenate([g - sim.targets, y]) - before
+    np.testing.assert_allclose(w, ident.C @ ident.state_prediction, rtol=1e-8)
+
+
 def test_identify_errors_name_the_problem():
     sim = random_system([0.5 + 0j], m=1, c=1)
     with pytest.raises(InputError, match="too few"):
@@ -135,6 +164,12 @@ def test_identify_errors_name_the_problem():
         identify(sim)
     with pytest.raises(InputError, match="reidentify_from"):
         trim_black_box(random_system([0.5 + 0j], m=1, c=1), reidentify_from="nowhere")
+    with pytest.raises(InputError, match="method"):
+        trim_black_box(random_system([0.5 + 0j], m=1, c=1), method="guess")
+    nosave = random_system([0.5 + 0j], m=1, c=1)
+    nosave.save = nosave.restore = None
+    with pytest.raises(InputError, match="save"):
+        identify_pulses(nosave)
 
 
 # --- case a: flap-lag-torsion case 1 through Simulator.from_model(m, outputs=[]) --------------
@@ -191,3 +226,19 @@ def test_case_b_unstable_rotor_local_trim_from_trim_errors():
     # the identification saw the unstable lag pair
     lag = newton.floquet.multipliers[0]
     assert np.min(np.abs(res.identification.multipliers - lag)) < 1e-2
+
+
+def test_case_b_unstable_rotor_from_its_theta0_orbit_by_pulses():
+    """Case 3 from the trim errors alone, started on the (unstable, |Λ| = 1.038) periodic orbit
+    at Θ = 0, with pulse identification from saved states and re-identification when the loop
+    stalls. (From x0 = 0 it still diverges: docs/black_box.md.)"""
+    m = rotortrim.models.get("flap-lag-torsion", omega_zeta=0.70, mu=0.4, dpl=-0.01)
+    newton = rotortrim.trim(m, method="newton", tol=1e-11)
+    x0 = rotortrim.periodic_orbit(m, np.zeros(3))
+    assert rotortrim.floquet(m, controls=np.zeros(3), x0=x0).spectral_radius > 1.03
+    sim = Simulator.from_model(m, outputs=[], x0=x0)
+    res = trim_black_box(sim, method="pulses", amplitude=1e-6, observer_order=3, tol=1e-7,
+                         max_periods=800)
+    assert res.converged
+    assert np.max(np.abs(res.controls - newton.controls)) < 1e-6
+    assert res.reidentifications >= 1

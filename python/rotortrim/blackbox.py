@@ -23,7 +23,14 @@ import numpy as np
 
 from ._validate import positive_float, positive_int
 from .errors import InputError, LinearAlgebraError, SimulationDiverged, TrimNotConverged, noting
-from .identify import Identification, default_observer_order, identify, realize, required_samples
+from .identify import (
+    Identification,
+    default_observer_order,
+    identify,
+    identify_pulses,
+    realize,
+    required_samples,
+)
 from .results import TrimResult
 from .riccati import dlqr
 from .simulator import Simulator, advance, check_simulator
@@ -70,7 +77,8 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                    held_out: int = 2, seed: int = 0, reidentify: bool = True,
                    reidentify_threshold: float = 0.5, reidentify_window: int = 3,
                    max_reidentifications: int = 5, stall_window: int = 5,
-                   reidentify_from: str = "experiment",
+                   reidentify_from: str = "experiment", method: str = "okid",
+                   reidentify_every: int | None = None, pulse_threshold: float = 1e-6,
                    raise_on_failure: bool = False,
                    progress: Progress | None = None) -> BlackBoxTrimResult:
     """Trim a :class:`~rotortrim.simulator.Simulator` from its trim errors and outputs alone.
@@ -116,6 +124,10 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
     check_simulator(sim)
     if reidentify_from not in ("experiment", "loop"):
         raise InputError(f"reidentify_from must be 'experiment' or 'loop', not {reidentify_from!r}")
+    if method not in ("okid", "pulses"):
+        raise InputError(f"method must be 'okid' or 'pulses', not {method!r}")
+    if reidentify_every is not None:
+        reidentify_every = positive_int(reidentify_every, "reidentify_every")
     tol = positive_float(tol, "tol")
     max_periods = positive_int(max_periods, "max_periods")
     reidentify_window = positive_int(reidentify_window, "reidentify_window")
@@ -125,8 +137,16 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
     if c == 0:
         raise InputError("the simulator has no trim constraints: there is nothing to trim")
     d = np.asarray(sim.targets, dtype=float).reshape(-1)
-    ident = identify(sim, x0=x0, controls0=controls0, periods=periods, amplitude=amplitude,
-                     order=order, observer_order=observer_order, held_out=held_out, seed=seed)
+    if method == "pulses":
+        if not isinstance(sim, Simulator) and x0 is not None:
+            raise InputError("x0 can be given only with a Model")
+        ident = identify_pulses(sim, controls0=controls0, amplitude=amplitude,
+                                hankel=observer_order or 3, order=order,
+                                threshold=pulse_threshold)
+    else:
+        ident = identify(sim, x0=x0, controls0=controls0, periods=periods, amplitude=amplitude,
+                         order=order, observer_order=observer_order, held_out=held_out,
+                         seed=seed)
     first = ident
     p_obs = ident.observer_order
     Aa, Ba, lqr = _design(ident, Q, R)
@@ -208,9 +228,32 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
         # or the loop stopped converging (a design with too thin a margin for this point)
         stall = (since >= 2 * stall_window
                  and levels[stall_window:].max() > 0.9 * levels[:stall_window].max())
-        if (reidentify and redone < max_reidentifications and (drift or stall)
+        every = reidentify_every is not None and since >= reidentify_every
+        if (reidentify and redone < max_reidentifications and (drift or stall or every)
                 and level > 100 * tol):
-            if reidentify_from == "loop":
+            if method == "pulses":
+                try:
+                    new = identify_pulses(sim, controls0=theta, amplitude=amplitude,
+                                          hankel=p_obs, order=order, threshold=pulse_threshold,
+                                          baseline=False, last=np.concatenate([e, y]))
+                except (InputError, LinearAlgebraError) as exc:
+                    log.append({"period": k, "failed": str(exc)})
+                    redone = max_reidentifications
+                    continue
+                ident = new
+                periods_reidentify += ident.periods
+                Aa, Ba, lqr = _design(ident, Q, R)
+                G = lqr.G
+                A, B, C, D, L = ident.A, ident.B, ident.C, ident.D, ident.L
+                sbar = ident.state_prediction.copy()
+                redone += 1
+                designed_at = len(ratios)
+                log.append({"period": k, "order": ident.order, "amplitude": amplitude,
+                            "fit_residual": ident.prediction_error,
+                            "closed_loop_spectral_radius": float(np.max(np.abs(
+                                lqr.closed_loop_eigenvalues))),
+                            "multipliers": ident.multipliers})
+            elif reidentify_from == "loop":
                 q = c + p_out
                 dither_left = -(-5 * required_samples(m, q, p_obs) // 4)
                 recent = np.abs(np.diff(np.array(history[-reidentify_window - 1:]), axis=0))

@@ -254,3 +254,105 @@ def realize(u, w, n_fit: int, p: int, *, order=None, floor: float = 1e-10,
         observer_order=p, amplitude=0.0, measured_names=[], control_names=[], n_constraints=0,
         u=u, w=w, state_prediction=sbar, L=L,
     )
+
+
+def era_markov(markov, alpha: int, beta: int, *, order=None, threshold: float = 1e-10):
+    """ERA (the Rust core) on Markov parameters [D, CB, CAB, …] (each q × m): returns
+    (A, B, C, D, Hankel singular values)."""
+    return _core.era_markov([np.ascontiguousarray(y, dtype=float) for y in markov], int(alpha),
+                            int(beta), order, float(threshold))
+
+
+def identify_pulses(sim, controls0=None, *, amplitude: float = 1e-5, hankel: int = 3,
+                    order: int | None = None, threshold: float = 1e-6,
+                    baseline: bool = True, last=None) -> Identification:
+    """Identify from pulse experiments that all start from one saved state (needs ``save`` and
+    ``restore``).
+
+    With ``baseline``, one period is first flown at ``controls0`` (its trim errors and outputs
+    are the loop's starting measurement); without it, ``last`` must be the measurement [e; y]
+    of the period just flown (a loop re-identifying where it is). The state is then saved,
+    and from it m + 1 runs of N = 2·``hankel`` + 1 periods each are flown: one with the
+    controls held at ``controls0``, one per control with that control held at
+    ``controls0 + amplitude``. The difference of each perturbed run from the held one cancels
+    the free response (a transient, an unstable mode already growing) to first order, and its
+    increments divided by the amplitude are the system Markov parameters Y_0 = D,
+    Y_k = C A^{k−1} B directly. ERA (``hankel`` × ``hankel`` blocks)
+    realizes them; the order is the number of Hankel singular values above ``threshold`` × σ_1
+    unless ``order`` is given. The simulator is restored to the saved state at the end, and the
+    hidden increment there is estimated from the held run (w_k = C A^k s_0, least squares).
+
+    Costs (m + 1)(2 hankel + 1) periods, plus the baseline one. ``prediction_error`` is the
+    relative residual of that least-squares fit of the held run.
+    """
+    from .simulator import can_save
+
+    check_simulator(sim)
+    if not can_save(sim):
+        raise InputError("pulse identification needs a simulator with save() and restore(token)")
+    m, c, p_out = len(sim.control_names), len(sim.constraint_names), len(sim.output_names)
+    q = c + p_out
+    if q == 0:
+        raise InputError("identification needs measured quantities: the simulator has no "
+                         "constraints and no outputs")
+    theta0 = np.zeros(m) if controls0 is None else vector(controls0, m, "controls0")
+    amplitude = positive_float(amplitude, "amplitude")
+    hankel = positive_int(hankel, "hankel")
+    threshold = positive_float(threshold, "threshold")
+    targets = np.asarray(sim.targets, dtype=float).reshape(-1)
+    periods = 0
+
+    def measure(th, k):
+        g, y = advance(sim, th, k)
+        return np.concatenate([np.asarray(g, dtype=float) - targets, y])
+
+    if baseline:
+        with noting("in the baseline period of the pulse identification"):
+            last = measure(theta0, 0)
+        periods += 1
+    elif last is None:
+        raise InputError("identify_pulses without a baseline period needs last=[e; y] of the "
+                         "period just flown")
+    last = np.asarray(last, dtype=float).reshape(-1)
+    token = sim.save()
+    N = 2 * hankel + 1
+    runs = []
+    for j in range(m + 1):
+        if j:
+            sim.restore(token)
+        th = theta0.copy()
+        if j:
+            th[j - 1] += amplitude
+        with noting(f"in pulse run {j} of the identification (controls {th})"):
+            runs.append(np.array([measure(th, k) for k in range(N)]))
+        periods += N
+    sim.restore(token)
+    held = runs[0]
+    markov = []
+    for k in range(N):
+        Y = np.zeros((q, m))
+        for j in range(m):
+            diff = runs[j + 1] - held
+            Y[:, j] = (diff[k] - (diff[k - 1] if k else 0.0)) / amplitude
+        markov.append(Y)
+    with noting("while realizing the pulse responses (ERA)"):
+        A, B, C, D, sv = era_markov(markov, hankel, hankel, order=order, threshold=threshold)
+    # the hidden increment at the saved point, from the held run: w_k = C A^k s_0
+    w_held = np.diff(np.vstack([last, held]), axis=0)
+    r = A.shape[0]
+    Ow = np.vstack([C @ np.linalg.matrix_power(A, k) for k in range(N)])
+    ww = w_held.reshape(-1)
+    s0, *_ = np.linalg.lstsq(Ow, ww, rcond=None)
+    scale = np.linalg.norm(ww)
+    pred = float(np.linalg.norm(Ow @ s0 - ww) / scale) if scale > 0 else 0.0
+    mult = np.linalg.eigvals(A)
+    mult = mult[np.lexsort((-mult.imag, -np.abs(mult)))]
+    return Identification(
+        A=A, B=B, C=C, D=D, order=r, singular_values=np.asarray(sv), multipliers=mult,
+        prediction_error=pred, fit_residual=float("nan"), periods=periods, observer_order=hankel,
+        amplitude=amplitude, measured_names=list(sim.constraint_names)
+        + [f"Δ{s}" for s in sim.output_names], control_names=list(sim.control_names),
+        n_constraints=c, u=np.zeros((0, m)), w=np.zeros((0, q)), controls=theta0.copy(),
+        last_error=last[:c].copy(), last_output=last[c:].copy(), state_prediction=s0,
+        L=estimator_gain(A, C),
+    )

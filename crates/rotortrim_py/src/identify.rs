@@ -37,3 +37,27 @@ pub fn okid_era<'py>(
         r.fit_residual,
     ))
 }
+
+/// ERA alone on system Markov parameters `markov` = [Y_0 = D, Y_1, …] (each q × m), e.g. measured
+/// by pulse experiments from one saved state: returns (A, B, C, D, Hankel singular values).
+#[pyfunction]
+#[pyo3(signature = (markov, alpha, beta, order=None, threshold=1e-10))]
+#[allow(clippy::type_complexity)]
+pub fn era_markov<'py>(
+    py: Python<'py>,
+    markov: Vec<PyReadonlyArray2<'py, f64>>,
+    alpha: usize,
+    beta: usize,
+    order: Option<usize>,
+    threshold: f64,
+) -> PyResult<(Arr2<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>, Bound<'py, PyArray1<f64>>)> {
+    let ys: Vec<faer::Mat<f64>> = markov.iter().map(to_mat).collect();
+    if let Some(first) = ys.first() {
+        let shape = (first.nrows(), first.ncols());
+        if let Some((k, y)) = ys.iter().enumerate().find(|(_, y)| (y.nrows(), y.ncols()) != shape) {
+            return Err(crate::error::to_pyerr(rotor_core::Error::shape(&format!("Markov parameter {k}"), shape, (y.nrows(), y.ncols()))));
+        }
+    }
+    let (a, b, c, d, sv) = run_inline(py, move |_| rotor_core::identify::era(&ys, alpha, beta, order, threshold))?;
+    Ok((mat_to_py(py, a.as_ref()), mat_to_py(py, b.as_ref()), mat_to_py(py, c.as_ref()), mat_to_py(py, d.as_ref()), sv.into_pyarray(py)))
+}

@@ -235,5 +235,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(user_model::python_model, m)?)?;
     m.add_function(wrap_pyfunction!(user_model::cfunc_model, m)?)?;
     m.add_function(wrap_pyfunction!(identify::okid_era, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::era_markov, m)?)?;
     Ok(())
 }

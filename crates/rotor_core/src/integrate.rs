@@ -97,23 +97,72 @@ pub struct Trajectory {
     pub end: Sample,
 }
 
-/// Scratch space for one RK4 integration; reuse it to integrate without allocating.
+/// Scratch space for RK4 steps on a flat state of some length with a quadrature of some length;
+/// reuse it to integrate without allocating.
 #[derive(Debug, Clone)]
 pub struct Workspace {
-    k: [Vec<f64>; 4],
-    kg: [Vec<f64>; 4],
+    slope: Vec<f64>,
+    qslope: Vec<f64>,
     stage: Vec<f64>,
+    sum: Vec<f64>,
 }
 
 impl Workspace {
-    /// Scratch for `n` states (times k columns) and `c` constraints (times k columns).
+    /// Scratch for a state of `n` values (a single case: n; k cases side by side: n·k; a state
+    /// with k tangent directions: n(1 + k)) and a quadrature of `c` values (likewise).
     pub fn new(n: usize, c: usize) -> Self {
-        Workspace {
-            k: std::array::from_fn(|_| vec![0.0; n]),
-            kg: std::array::from_fn(|_| vec![0.0; c]),
-            stage: vec![0.0; n],
+        Workspace { slope: vec![0.0; n], qslope: vec![0.0; c], stage: vec![0.0; n], sum: vec![0.0; n] }
+    }
+}
+
+/// Stage times of the classical RK4 scheme, as fractions of the step h.
+const NODES: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
+
+/// One classical RK4 step from t to t + h of y' = f(t, y) with the quadrature q' = G(t, y)
+/// (accumulated into `q`), for any flat state: one case (x), k cases side by side (lockstep
+/// batch), or a state with its tangent directions ([x; S]). `eval(t, y, dy, dq)` writes the
+/// slopes f and G at a stage point. The one stage kernel of [`rk4_interval`],
+/// [`period_map_batch`] and [`period_map_tangent`]:
+///
+/// ```text
+/// k_i = f(t + c_i h, y + a_i h k_{i−1}),  c = (0, ½, ½, 1),  a = (0, ½, ½, 1)
+/// y ← y + Σ w_i k_i,   q ← q + Σ w_i G_i,   w = h (1/6, 1/3, 1/3, 1/6)
+/// ```
+#[inline(always)]
+fn rk4_step<F>(y: &mut [f64], q: &mut [f64], t: f64, h: f64, ws: &mut Workspace, mut eval: F) -> Result<()>
+where
+    F: FnMut(f64, &[f64], &mut [f64], &mut [f64]) -> Result<()>,
+{
+    let w = [h / 6.0, h / 3.0, h / 3.0, h / 6.0];
+    let Workspace { slope, qslope, stage, sum } = ws;
+    let len = y.len();
+    for s in 0..4 {
+        let ts = t + NODES[s] * h;
+        eval(ts, if s == 0 { &*y } else { &*stage }, slope, qslope)?;
+        let ws_ = w[s];
+        if s == 0 {
+            for i in 0..len {
+                sum[i] = ws_ * slope[i];
+            }
+        } else {
+            for i in 0..len {
+                sum[i] += ws_ * slope[i];
+            }
+        }
+        for (qi, gi) in q.iter_mut().zip(qslope.iter()) {
+            *qi += ws_ * gi;
+        }
+        if s < 3 {
+            let a = NODES[s + 1] * h;
+            for i in 0..len {
+                stage[i] = y[i] + a * slope[i];
+            }
         }
     }
+    for i in 0..len {
+        y[i] += sum[i];
+    }
+    Ok(())
 }
 
 fn check_inputs(model: &dyn Model, x0: &[f64], theta: &[f64]) -> Result<()> {
@@ -170,41 +219,15 @@ pub fn rk4_interval(
     opts: &MapOptions,
     mut visit: impl FnMut(f64, &[f64]),
 ) -> Result<()> {
-    let n = x.len();
     let h = tau / steps as f64;
     q.iter_mut().for_each(|v| *v = 0.0);
-    let has_g = !q.is_empty();
-    let [k1, k2, k3, k4] = &mut ws.k;
-    let [g1, g2, g3, g4] = &mut ws.kg;
-    let stage = &mut ws.stage;
     for s in 0..steps {
         if opts.cancelled() {
             return Err(Error::Interrupted);
         }
         let t = s as f64 * h;
-        let th = t + 0.5 * h;
+        rk4_step(x, q, t, h, ws, |ts, p, dy, dq| model.rhs_and_constraints(ts, p, theta, dy, dq).map_err(|e| model_err(model, opts, ts, e)))?;
         let t1 = t + h;
-        model.rhs_and_constraints(t, x, theta, k1, g1).map_err(|e| model_err(model, opts, t, e))?;
-        for i in 0..n {
-            stage[i] = x[i] + 0.5 * h * k1[i];
-        }
-        model.rhs_and_constraints(th, stage, theta, k2, g2).map_err(|e| model_err(model, opts, th, e))?;
-        for i in 0..n {
-            stage[i] = x[i] + 0.5 * h * k2[i];
-        }
-        model.rhs_and_constraints(th, stage, theta, k3, g3).map_err(|e| model_err(model, opts, th, e))?;
-        for i in 0..n {
-            stage[i] = x[i] + h * k3[i];
-        }
-        model.rhs_and_constraints(t1, stage, theta, k4, g4).map_err(|e| model_err(model, opts, t1, e))?;
-        if has_g {
-            for i in 0..q.len() {
-                q[i] += h / 6.0 * (g1[i] + 2.0 * (g2[i] + g3[i]) + g4[i]);
-            }
-        }
-        for i in 0..n {
-            x[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-        }
         check_state(model, opts, x, t1)?;
         visit(t1, x);
     }
@@ -250,8 +273,10 @@ pub fn trajectory(model: &dyn Model, x0: &[f64], theta: &[f64], opts: &MapOption
     Ok(Trajectory { t: ts, x: xs, end: Sample { x, g } })
 }
 
-/// Integrate k initial conditions in lockstep through [`Model::rhs_batch`]: `x0s` is n × k
-/// column-major (column j = case j), `thetas` m × k. Returns the k samples.
+/// Integrate k initial conditions in lockstep: `x0s` is n × k column-major (column j = case j),
+/// `thetas` m × k. Each RK4 stage evaluates all k cases at once through the model's [`crate::model::Batch`]
+/// (one call for a vectorized Python function), or case by case if it has none. Returns the k
+/// samples.
 pub fn period_map_batch(model: &dyn Model, x0s: &[f64], thetas: &[f64], k: usize, opts: &MapOptions) -> Result<Vec<Sample>> {
     let (n, m, c) = (model.n_states(), model.n_controls(), model.n_constraints());
     if x0s.len() != n * k {
@@ -267,37 +292,31 @@ pub fn period_map_batch(model: &dyn Model, x0s: &[f64], thetas: &[f64], k: usize
     let h = tau / steps as f64;
     let mut x = x0s.to_vec();
     let mut q = vec![0.0; c * k];
-    let mut kk: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n * k]);
-    let mut kg: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; c * k]);
-    let mut stage = vec![0.0; n * k];
-    let err = |t: f64, e| model_err(model, opts, t, e);
+    let mut ws = Workspace::new(n * k, c * k);
+    let batch = model.batch();
     for s in 0..steps {
         if opts.cancelled() {
             return Err(Error::Interrupted);
         }
         let t = s as f64 * h;
-        let ts = [t, t + 0.5 * h, t + 0.5 * h, t + h];
-        let weights = [0.5 * h, 0.5 * h, h];
-        for st in 0..4 {
-            let src: &[f64] = if st == 0 { &x } else { &stage };
-            let (kd, gd) = (&mut kk[st], &mut kg[st]);
-            model.rhs_batch(ts[st], src, thetas, k, kd).map_err(|e| err(ts[st], e))?;
-            if c > 0 {
-                model.constraints_batch(ts[st], src, thetas, k, gd).map_err(|e| err(ts[st], e))?;
-            }
-            if st < 3 {
-                let kd = &kk[st];
-                for i in 0..n * k {
-                    stage[i] = x[i] + weights[st] * kd[i];
+        rk4_step(&mut x, &mut q, t, h, &mut ws, |ts, p, dy, dq| {
+            let err = |e| model_err(model, opts, ts, e);
+            match batch {
+                Some(b) => {
+                    b.rhs_batch(ts, p, thetas, k, dy).map_err(err)?;
+                    if c > 0 {
+                        b.constraints_batch(ts, p, thetas, k, dq).map_err(err)?;
+                    }
+                }
+                None => {
+                    for j in 0..k {
+                        let (xs, th) = (&p[j * n..(j + 1) * n], &thetas[j * m..(j + 1) * m]);
+                        model.rhs_and_constraints(ts, xs, th, &mut dy[j * n..(j + 1) * n], &mut dq[j * c..(j + 1) * c]).map_err(err)?;
+                    }
                 }
             }
-        }
-        for i in 0..n * k {
-            x[i] += h / 6.0 * (kk[0][i] + 2.0 * (kk[1][i] + kk[2][i]) + kk[3][i]);
-        }
-        for i in 0..c * k {
-            q[i] += h / 6.0 * (kg[0][i] + 2.0 * (kg[1][i] + kg[2][i]) + kg[3][i]);
-        }
+            Ok(())
+        })?;
         for j in 0..k {
             check_state(model, opts, &x[j * n..(j + 1) * n], t + h)?;
         }
@@ -334,8 +353,8 @@ pub struct TangentSample {
 /// S ← S + h/6 (Ṡ_1 + 2Ṡ_2 + 2Ṡ_3 + Ṡ_4),   and likewise the constraint quadrature's tangent.
 /// ```
 ///
-/// The directional derivatives f'·[S; T] come from [`Model::rhs_tangent`] (dual numbers for the
-/// built-in models). `xt0` holds the k initial directions of x (n × k), `tht` those of Θ
+/// The directional derivatives f'·[S; T] come from the model's [`crate::model::Tangent`] (dual numbers or
+/// hand-written for the built-in models); the step is the shared kernel applied to [x; S]. `xt0` holds the k initial directions of x (n × k), `tht` those of Θ
 /// (m × k). Sampling per blade passage applies [`Model::relabel_passage`] to each column, which
 /// must then be linear (a permutation or sign change of coordinates).
 #[allow(clippy::too_many_arguments)]
@@ -356,75 +375,41 @@ pub fn period_map_tangent(
     if tht.len() != m * k {
         return Err(Error::length("control tangent directions", m * k, tht.len()));
     }
-    if !model.has_tangent() {
+    let Some(tangent) = model.tangent() else {
         return Err(Error::invalid(
             "difference",
             format!("model '{}' has no exact (tangent) right-hand side: use central or forward differences", model.name()),
         ));
-    }
+    };
     let (tau, steps) = opts.interval(model)?;
     let h = tau / steps as f64;
-    let nk = n * k;
-    let ck = c * k;
-    // state and its tangent, the stage point and its tangent, the stage slope and its tangent,
-    // and the running RK4 sums (x_new = x + Σ w_i k_i accumulated stage by stage)
-    let mut x = x0.to_vec();
-    let mut s = xt0.to_vec();
-    let mut xs = vec![0.0; n];
-    let mut ss = vec![0.0; nk];
-    let mut kx = vec![0.0; n];
-    let mut ks = vec![0.0; nk];
-    let mut ax = vec![0.0; n];
-    let mut as_ = vec![0.0; nk];
-    let mut q = vec![0.0; c];
-    let mut qt = vec![0.0; ck];
-    let mut kg = vec![0.0; c];
-    let mut kgt = vec![0.0; ck];
-    let err = |t: f64, e| model_err(model, opts, t, e);
+    // the state and its tangent [x; S], the quadrature and its tangent [q; Q]
+    let mut y = Vec::with_capacity(n * (1 + k));
+    y.extend_from_slice(x0);
+    y.extend_from_slice(xt0);
+    let mut q = vec![0.0; c * (1 + k)];
+    let mut ws = Workspace::new(n * (1 + k), c * (1 + k));
     for step in 0..steps {
         if opts.cancelled() {
             return Err(Error::Interrupted);
         }
         let t = step as f64 * h;
-        let ts = [t, t + 0.5 * h, t + 0.5 * h, t + h];
-        let weights = [h / 6.0, h / 3.0, h / 3.0, h / 6.0];
-        let next = [0.5 * h, 0.5 * h, h];
-        ax.copy_from_slice(&x);
-        as_.copy_from_slice(&s);
-        for st in 0..4 {
-            let (px, ps): (&[f64], &[f64]) = if st == 0 { (&x, &s) } else { (&xs, &ss) };
-            model.rhs_tangent(ts[st], px, theta, k, ps, tht, &mut kx, &mut ks).map_err(|e| err(ts[st], e))?;
+        rk4_step(&mut y, &mut q, t, h, &mut ws, |ts, p, dy, dq| {
+            let err = |e| model_err(model, opts, ts, e);
+            let (px, ps) = p.split_at(n);
+            let (kx, ks) = dy.split_at_mut(n);
+            tangent.rhs_tangent(ts, px, theta, k, ps, tht, kx, ks).map_err(err)?;
             if c > 0 {
-                model.constraints_tangent(ts[st], px, theta, k, ps, tht, &mut kg, &mut kgt).map_err(|e| err(ts[st], e))?;
-                let w = weights[st];
-                for i in 0..c {
-                    q[i] += w * kg[i];
-                }
-                for i in 0..ck {
-                    qt[i] += w * kgt[i];
-                }
+                let (g, gt) = dq.split_at_mut(c);
+                tangent.constraints_tangent(ts, px, theta, k, ps, tht, g, gt).map_err(err)?;
             }
-            let w = weights[st];
-            for i in 0..n {
-                ax[i] += w * kx[i];
-            }
-            for i in 0..nk {
-                as_[i] += w * ks[i];
-            }
-            if st < 3 {
-                let a = next[st];
-                for i in 0..n {
-                    xs[i] = x[i] + a * kx[i];
-                }
-                for i in 0..nk {
-                    ss[i] = s[i] + a * ks[i];
-                }
-            }
-        }
-        std::mem::swap(&mut x, &mut ax);
-        std::mem::swap(&mut s, &mut as_);
-        check_state(model, opts, &x, t + h)?;
+            Ok(())
+        })?;
+        check_state(model, opts, &y[..n], t + h)?;
     }
+    let mut s = y.split_off(n);
+    let mut x = y;
+    let mut qt = q.split_off(c);
     finish(model, opts, &mut x, &mut q, tau);
     qt.iter_mut().for_each(|v| *v /= tau);
     if opts.samples_per_period.max(1) > 1 {
@@ -498,6 +483,25 @@ mod tests {
                 assert!((a - c).abs() < 1e-15);
             }
         }
+    }
+
+    /// One stage kernel: the single, the lockstep and the tangent integrations take the same
+    /// steps, so their states agree to the last bit, and the tangent's quadrature matches too.
+    #[test]
+    fn the_three_integrators_share_their_steps() {
+        let m = crate::models::builtin("flap-lag-torsion", &[], "thrust").unwrap();
+        let o = MapOptions { steps_per_period: Some(64), ..Default::default() };
+        let (x0, th) = ([0.02, 0.01, -0.01, 0.0, 0.005, 0.0], [0.12, -0.02, 0.03]);
+        let s = period_map(m.as_ref(), &x0, &th, &o).unwrap();
+        let b = period_map_batch(m.as_ref(), &x0, &th, 1, &o).unwrap();
+        let mut xt = vec![0.0; 6 * 2];
+        xt[0] = 1.0;
+        xt[6 + 3] = 1.0;
+        let t = period_map_tangent(m.as_ref(), &x0, &th, &xt, &[0.0; 6], 2, &o).unwrap();
+        assert_eq!(s.x, b[0].x);
+        assert_eq!(s.x, t.sample.x);
+        assert_eq!(s.g, b[0].g);
+        assert_eq!(s.g, t.sample.g);
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //! Central differences are the default: they resolve multipliers down to about 1e-10.
 //!
 //! [`Difference::Exact`] differentiates the discrete RK4 map itself (its discrete variational
-//! equations, [`period_map_tangent`]) for models that provide [`Model::rhs_tangent`] (the
+//! equations, [`period_map_tangent`]) for models that provide a [`crate::model::Tangent`] (the
 //! built-in ones, through dual numbers or by hand): no step to choose, exact to round-off, so
 //! multipliers down to ~1e-15·‖Φ‖ are resolved. The n + m directions are split into chunks of
 //! [`EXACT_CHUNK`] columns integrated in parallel (each chunk re-integrates the O(n) base
@@ -28,7 +28,7 @@ pub enum Difference {
     /// (F(v + h e_j) − F(v − h e_j))/(2h): 2(n + m) + 1 integrations.
     #[default]
     Central,
-    /// The exact derivative of the discrete RK4 map (models with [`Model::has_tangent`]).
+    /// The exact derivative of the discrete RK4 map (models with a [`crate::model::Tangent`]).
     Exact,
 }
 
@@ -195,9 +195,10 @@ fn pool(t: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> {
     Ok(p)
 }
 
-/// Integrate many [x0; Θ] points: in lockstep for batch-preferring models, else in parallel.
+/// Integrate many [x0; Θ] points: in lockstep for models with a [`crate::model::Batch`], else in
+/// parallel.
 pub fn integrate_points(model: &dyn Model, points: &[Vec<f64>], n: usize, map: &MapOptions, fd: &JacobianOptions) -> Result<Vec<Sample>> {
-    if model.prefers_batch() {
+    if model.batch().is_some() {
         let k = points.len();
         let m = model.n_controls();
         let mut xs = Vec::with_capacity(n * k);

@@ -237,7 +237,8 @@ fn finite(v: &[f64], len: usize, field: &str, what: &dyn Fn(&str) -> String, pos
 ///
 /// A model implements [`Model::spec`] (what it is) and [`Model::rhs`] (and, with constraints,
 /// [`Model::constraints`]); the accessors `name()`, `n_states()`, … read the spec and are not
-/// meant to be overridden.
+/// meant to be overridden. Capabilities are separate traits, reached through
+/// [`Model::tangent`] (the exact Jacobian) and [`Model::batch`] (lockstep batches).
 ///
 /// Built-in models evaluate without allocating. Implementations must be `Send + Sync`: the
 /// finite-difference Jacobian evaluates the model from several threads at once.
@@ -298,70 +299,18 @@ pub trait Model: Send + Sync {
     fn targets(&self) -> Vec<f64> {
         self.spec().targets.clone()
     }
-    /// Evaluate k states at once: `x` holds k columns of length n one after another (column-major
-    /// n × k), `theta` k columns of length m, `dx` likewise. Models that gain from batching (e.g. a
-    /// vectorized Python function) override this and [`Model::prefers_batch`].
-    fn rhs_batch(&self, t: f64, x: &[f64], theta: &[f64], k: usize, dx: &mut [f64]) -> std::result::Result<(), ModelError> {
-        let (n, m) = (self.n_states(), self.n_controls());
-        for j in 0..k {
-            self.rhs(t, &x[j * n..(j + 1) * n], &theta[j * m..(j + 1) * m], &mut dx[j * n..(j + 1) * n])?;
-        }
-        Ok(())
+    /// The exact tangent (directional derivatives) of f and G, if the model provides it: the
+    /// exact Jacobian of the period map is then available. Default `None`: finite differences.
+    /// A model implementing [`Tangent`] returns `Some(self)`.
+    fn tangent(&self) -> Option<&dyn Tangent> {
+        None
     }
-    /// Batched constraint integrands, laid out like [`Model::rhs_batch`].
-    fn constraints_batch(&self, t: f64, x: &[f64], theta: &[f64], k: usize, g: &mut [f64]) -> std::result::Result<(), ModelError> {
-        let (n, m, c) = (self.n_states(), self.n_controls(), self.n_constraints());
-        for j in 0..k {
-            self.constraints(t, &x[j * n..(j + 1) * n], &theta[j * m..(j + 1) * m], &mut g[j * c..(j + 1) * c])?;
-        }
-        Ok(())
-    }
-    /// Whether integrating many initial conditions in lockstep through [`Model::rhs_batch`] is
-    /// faster than integrating them one by one in parallel.
-    fn prefers_batch(&self) -> bool {
-        false
-    }
-    /// Whether [`Model::rhs_tangent`] and [`Model::constraints_tangent`] are implemented, so that
-    /// the exact Jacobian of the period map (the RK4 scheme's discrete variational equations) is
-    /// available. Default `false`: the Jacobian is then computed by finite differences.
-    fn has_tangent(&self) -> bool {
-        false
-    }
-    /// f(t, x, Θ) and its directional derivatives. `xt` holds k tangent directions of x (n × k,
-    /// column-major), `tht` the matching directions of Θ (m × k); writes f into `dx` (n) and
-    /// ∂f/∂x·xt + ∂f/∂Θ·tht into `dxt` (n × k). Only called when [`Model::has_tangent`].
-    #[allow(clippy::too_many_arguments)]
-    fn rhs_tangent(
-        &self,
-        _t: f64,
-        _x: &[f64],
-        _theta: &[f64],
-        _k: usize,
-        _xt: &[f64],
-        _tht: &[f64],
-        _dx: &mut [f64],
-        _dxt: &mut [f64],
-    ) -> std::result::Result<(), ModelError> {
-        Err(format!("model '{}' has no exact (tangent) right-hand side", self.name()).into())
-    }
-    /// G(t, x, Θ) and its directional derivatives, laid out like [`Model::rhs_tangent`]: writes
-    /// G into `g` (c) and ∂G/∂x·xt + ∂G/∂Θ·tht into `gt` (c × k).
-    #[allow(clippy::too_many_arguments)]
-    fn constraints_tangent(
-        &self,
-        _t: f64,
-        _x: &[f64],
-        _theta: &[f64],
-        _k: usize,
-        _xt: &[f64],
-        _tht: &[f64],
-        _g: &mut [f64],
-        _gt: &mut [f64],
-    ) -> std::result::Result<(), ModelError> {
-        if self.n_constraints() == 0 {
-            return Ok(());
-        }
-        Err(format!("model '{}' has no exact (tangent) constraint integrands", self.name()).into())
+    /// Batched evaluation of many cases at once, if the model gains from it (e.g. a vectorized
+    /// Python function): the Jacobian's columns are then integrated in lockstep through it
+    /// instead of one by one in parallel. Default `None`. A model implementing [`Batch`]
+    /// returns `Some(self)`.
+    fn batch(&self) -> Option<&dyn Batch> {
+        None
     }
     /// Names of the states (for results and plots).
     fn state_names(&self) -> Vec<String> {
@@ -383,6 +332,32 @@ pub trait Model: Send + Sync {
     fn parameters(&self) -> Vec<(String, f64)> {
         self.spec().parameters.clone()
     }
+}
+
+/// The exact tangent of a model's f and G: the capability behind `Difference::Exact`, the
+/// discrete variational equations of the RK4 scheme (see [`crate::integrate::period_map_tangent`]).
+///
+/// Directions come in k columns: `xt` holds k tangent directions of x (n × k, column-major),
+/// `tht` the matching directions of Θ (m × k).
+pub trait Tangent: Send + Sync {
+    /// f(t, x, Θ) and its directional derivatives: writes f into `dx` (n) and
+    /// ∂f/∂x·xt + ∂f/∂Θ·tht into `dxt` (n × k).
+    #[allow(clippy::too_many_arguments)]
+    fn rhs_tangent(&self, t: f64, x: &[f64], theta: &[f64], k: usize, xt: &[f64], tht: &[f64], dx: &mut [f64], dxt: &mut [f64]) -> std::result::Result<(), ModelError>;
+    /// G(t, x, Θ) and its directional derivatives, laid out like [`Tangent::rhs_tangent`]:
+    /// writes G into `g` (c) and ∂G/∂x·xt + ∂G/∂Θ·tht into `gt` (c × k). Called only when the
+    /// model has constraints.
+    #[allow(clippy::too_many_arguments)]
+    fn constraints_tangent(&self, t: f64, x: &[f64], theta: &[f64], k: usize, xt: &[f64], tht: &[f64], g: &mut [f64], gt: &mut [f64]) -> std::result::Result<(), ModelError>;
+}
+
+/// Batched evaluation: k cases at once. `x` holds k columns of length n one after another
+/// (column-major n × k), `theta` k columns of length m, the outputs likewise.
+pub trait Batch: Send + Sync {
+    /// f at k cases into `dx` (n × k).
+    fn rhs_batch(&self, t: f64, x: &[f64], theta: &[f64], k: usize, dx: &mut [f64]) -> std::result::Result<(), ModelError>;
+    /// G at k cases into `g` (c × k). Called only when the model has constraints.
+    fn constraints_batch(&self, t: f64, x: &[f64], theta: &[f64], k: usize, g: &mut [f64]) -> std::result::Result<(), ModelError>;
 }
 
 /// One entry of a built-in model's parameter table.

@@ -74,7 +74,7 @@ fn period_map<'py>(
     };
     // a built-in (native, tangent-providing) model's period of < ~1e5 state-steps takes < ~10 ms
     let inner = &model.inner;
-    let s = if inner.has_tangent() && steps_per_period.unwrap_or(inner.default_steps_per_period()) * inner.n_states() <= 100_000 {
+    let s = if inner.tangent().is_some() && steps_per_period.unwrap_or(inner.default_steps_per_period()) * inner.n_states() <= 100_000 {
         run_inline(py, work)?
     } else {
         run(py, work)?

@@ -76,7 +76,7 @@ impl PyModel {
     /// Whether the model provides the exact Jacobian (`difference="exact"`).
     #[getter]
     fn has_exact_jacobian(&self) -> bool {
-        self.inner.has_tangent()
+        self.inner.tangent().is_some()
     }
     #[getter]
     fn state_bound(&self) -> f64 {

@@ -1,7 +1,7 @@
 //! A user's model in Python (`Model.from_python`) or numba (`Model.from_numba`).
 //!
 //! A Python model holds the user's callables and calls them with the GIL (`Python::attach`);
-//! its columns integrate in lockstep (`prefers_batch`), since threads would only queue for the
+//! its columns integrate in lockstep (it implements `Batch`), since threads would only queue for the
 //! GIL: one call per RK4 stage for all columns when `vectorized`, else one per column. A raised
 //! exception travels through the core as a [`PyCallbackError`] and is re-raised as itself; a
 //! wrong-shaped return is a `DimensionError`, a non-finite one a `CallbackFailure` (→
@@ -16,6 +16,7 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::PyDict;
 use rotor_core::cmodel::{CFn, CModel, CallbackFailure, ModelSpec};
+use rotor_core::model::Batch;
 use rotor_core::{Model, ModelError};
 use std::sync::Arc;
 
@@ -59,9 +60,19 @@ fn as_float_array<'py>(py: Python<'py>, ret: Bound<'py, PyAny>) -> PyResult<Boun
     }
     static ASARRAY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
     let asarray = ASARRAY.get_or_try_init(py, || py.import("numpy")?.getattr("asarray").map(Bound::unbind))?;
+    // refuse what a cast to float would take by dropping information (the imaginary parts) or by
+    // parsing (strings), before casting
+    let plain = asarray.bind(py).call1((ret,))?;
+    let kind: String = plain.getattr("dtype")?.getattr("kind")?.extract()?;
+    match kind.as_str() {
+        "b" | "i" | "u" | "f" => {}
+        "c" => return Err(pyo3::exceptions::PyTypeError::new_err("complex values (the imaginary parts would be lost)")),
+        "U" | "S" => return Err(pyo3::exceptions::PyTypeError::new_err("strings")),
+        _ => {}
+    }
     let kw = PyDict::new(py);
     kw.set_item("dtype", "float64")?;
-    Ok(asarray.bind(py).call((ret,), Some(&kw))?.cast_into::<PyArrayDyn<f64>>()?)
+    Ok(asarray.bind(py).call((plain,), Some(&kw))?.cast_into::<PyArrayDyn<f64>>()?)
 }
 
 impl PyUserModel {
@@ -149,6 +160,13 @@ impl Model for PyUserModel {
         }
         self.call(Which::Constraints, t, x, theta, 1, g)
     }
+    /// Columns integrate in lockstep through [`Batch`]: threads would only queue for the GIL.
+    fn batch(&self) -> Option<&dyn Batch> {
+        Some(self)
+    }
+}
+
+impl Batch for PyUserModel {
     fn rhs_batch(&self, t: f64, x: &[f64], theta: &[f64], k: usize, dx: &mut [f64]) -> Result<(), ModelError> {
         self.call_batch(Which::Rhs, t, x, theta, k, dx)
     }
@@ -157,9 +175,6 @@ impl Model for PyUserModel {
             return Ok(());
         }
         self.call_batch(Which::Constraints, t, x, theta, k, g)
-    }
-    fn prefers_batch(&self) -> bool {
-        true
     }
 }
 

@@ -12,7 +12,7 @@
 use super::inflow::momentum_inflow;
 use super::ModelInfo;
 use crate::error::{ModelError, Result};
-use crate::model::{strings, Model, ModelSpec, ParamSpec, Params};
+use crate::model::{Tangent, strings, Model, ModelSpec, ParamSpec, Params};
 use std::f64::consts::PI;
 
 const SPECS: &[ParamSpec] = &[
@@ -127,9 +127,12 @@ impl Model for Flap {
         g[2] = 2.0 * x[0] * s;
         Ok(())
     }
-    fn has_tangent(&self) -> bool {
-        true
+    fn tangent(&self) -> Option<&dyn Tangent> {
+        Some(self)
     }
+}
+
+impl Tangent for Flap {
     /// The model is linear in (x, Θ): the tangent is the same expression without the free terms.
     fn rhs_tangent(&self, psi: f64, x: &[f64], th: &[f64], k: usize, xt: &[f64], tht: &[f64], dx: &mut [f64], dxt: &mut [f64]) -> std::result::Result<(), ModelError> {
         self.rhs(psi, x, th, dx)?;

@@ -24,7 +24,7 @@ use super::inflow::momentum_inflow;
 use super::ModelInfo;
 use crate::error::{Error, ModelError, Result};
 use crate::dual::{Dual, Scalar};
-use crate::model::{strings, Model, ModelSpec, ParamSpec, Params};
+use crate::model::{Tangent, strings, Model, ModelSpec, ParamSpec, Params};
 use std::f64::consts::PI;
 
 /// Dual numbers along the 9 inputs (6 states, 3 controls).
@@ -423,9 +423,23 @@ impl Model for FlapLagTorsion {
         }
         Ok(())
     }
-    fn has_tangent(&self) -> bool {
-        true
+    fn tangent(&self) -> Option<&dyn Tangent> {
+        Some(self)
     }
+    #[inline]
+    fn constraints(&self, psi: f64, x: &[f64], th: &[f64], g: &mut [f64]) -> std::result::Result<(), ModelError> {
+        let (s, c) = psi.sin_cos();
+        g[0] = match self.set {
+            ConstraintSet::Coning => x[0],
+            ConstraintSet::Thrust => self.ct_over_sigma_a(psi, x, th),
+        };
+        g[1] = 2.0 * x[0] * c;
+        g[2] = 2.0 * x[0] * s;
+        Ok(())
+    }
+}
+
+impl Tangent for FlapLagTorsion {
     /// The local Jacobian ∂f/∂[x; Θ] (6 × 9) from one evaluation of the generated expressions at
     /// dual numbers seeded with the identity, applied to the k directions.
     fn rhs_tangent(&self, psi: f64, x: &[f64], th: &[f64], k: usize, xt: &[f64], tht: &[f64], dx: &mut [f64], dxt: &mut [f64]) -> std::result::Result<(), ModelError> {
@@ -470,17 +484,6 @@ impl Model for FlapLagTorsion {
             gt[3 * j + 1] = 2.0 * v[0] * c;
             gt[3 * j + 2] = 2.0 * v[0] * s;
         }
-        Ok(())
-    }
-    #[inline]
-    fn constraints(&self, psi: f64, x: &[f64], th: &[f64], g: &mut [f64]) -> std::result::Result<(), ModelError> {
-        let (s, c) = psi.sin_cos();
-        g[0] = match self.set {
-            ConstraintSet::Coning => x[0],
-            ConstraintSet::Thrust => self.ct_over_sigma_a(psi, x, th),
-        };
-        g[1] = 2.0 * x[0] * c;
-        g[2] = 2.0 * x[0] * s;
         Ok(())
     }
 }

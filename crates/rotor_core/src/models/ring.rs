@@ -21,7 +21,7 @@
 
 use super::ModelInfo;
 use crate::error::{Error, ModelError, Result};
-use crate::model::{Model, ModelSpec, ParamSpec, Params};
+use crate::model::{Tangent, Model, ModelSpec, ParamSpec, Params};
 use std::f64::consts::PI;
 
 const SPECS: &[ParamSpec] = &[
@@ -158,9 +158,12 @@ impl Model for Ring {
         }
         Ok(())
     }
-    fn has_tangent(&self) -> bool {
-        true
+    fn tangent(&self) -> Option<&dyn Tangent> {
+        Some(self)
     }
+}
+
+impl Tangent for Ring {
     fn rhs_tangent(&self, psi: f64, x: &[f64], th: &[f64], k: usize, xt: &[f64], tht: &[f64], dx: &mut [f64], dxt: &mut [f64]) -> std::result::Result<(), ModelError> {
         self.rhs(psi, x, th, dx)?;
         let (no, n) = (self.n_osc, 2 * self.n_osc);

@@ -242,3 +242,13 @@ def test_case_b_unstable_rotor_from_its_theta0_orbit_by_pulses():
     assert res.converged
     assert np.max(np.abs(res.controls - newton.controls)) < 1e-6
     assert res.reidentifications >= 1
+
+
+def test_scheduled_pulse_reidentification_on_a_linear_system():
+    sim = random_system([0.6 + 0.3j, -0.4 + 0j], m=2, c=2, seed=7)
+    res = trim_black_box(sim, method="pulses", amplitude=0.01, observer_order=3, tol=1e-10,
+                         max_periods=300, reidentify_every=3)
+    assert res.converged and res.reidentifications >= 1
+    np.testing.assert_allclose(res.controls, sim.trim_solution(), atol=1e-8)
+    # every re-identification costs (m + 1)(2·3 + 1) periods from a saved state
+    assert res.periods_identify == 1 + 21 * (1 + res.reidentifications)

@@ -112,7 +112,20 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
     amplitude, periods, order, observer_order, held_out, seed
         The identification experiment's options (see :func:`rotortrim.identify`).
     reidentify : bool
-        Allow re-identification from the loop's data (default True).
+        Allow re-identification (default True).
+    method : {"okid", "pulses"}
+        How the realization is identified: "okid" (default) — :func:`rotortrim.identify`, one
+        excitation sequence; "pulses" — :func:`rotortrim.identify.identify_pulses`, m + 1 runs
+        of 2·``observer_order`` + 1 periods from one saved state (needs ``save``/``restore``;
+        ``observer_order`` is then the Hankel block count h, default 3, and ``pulse_threshold``
+        the relative order threshold, default 1e-6). A re-identification by pulses restores the
+        simulator afterwards: the loop continues where it was.
+    reidentify_from : {"experiment", "loop"}
+        With "okid": a fresh excitation around the current controls (default), or the loop's
+        own data with a random-sign dither added to ΔΘ.
+    reidentify_every : int, optional
+        Also re-identify every so many flown periods (gain scheduling, like
+        ``trim(..., relinearize=)``); default None.
 
     Returns
     -------

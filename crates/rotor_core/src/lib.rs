@@ -7,8 +7,11 @@
 //! The data's path through the crate:
 //! [`model`] (a [`ModelSpec`]: what the model is — sizes, period, names, units, angles, mode
 //! groups, reference scales, stabilization defaults, targets — and x' = f, constraint
-//! integrands G; the built-in models in [`models`], each declaring its own spec) → [`integrate`] (RK4 over one period: x(T), g) →
-//! [`jacobian`] (finite differences of F(x0, Θ) = [x(T) − x0; g − d], columns in parallel) →
+//! integrands G; the capabilities [`Tangent`] (exact Jacobian) and [`Batch`] (lockstep batches)
+//! as separate traits; the built-in models in [`models`], each declaring its own spec) →
+//! [`integrate`] (RK4 over one period: x(T), g; one stage kernel for a single case, a lockstep
+//! batch and the tangent) → [`jacobian`] (finite differences of F(x0, Θ) = [x(T) − x0; g − d],
+//! columns in parallel, or exact through the RK4 stages) →
 //! [`discrete`] (the paper's Eq. (11): A, B) → [`riccati`] (DARE, LQR gain G, observer gain L) and
 //! [`place`] (pole placement, for comparison) → [`floquet`] (multipliers of the periodic orbit).
 //!
@@ -32,4 +35,4 @@ pub mod place;
 pub mod riccati;
 
 pub use error::{Error, ModelError, Result};
-pub use model::{Model, ModelSpec, ParamSpec, Params};
+pub use model::{Batch, Model, ModelSpec, ParamSpec, Params, Tangent};

@@ -502,8 +502,8 @@ mod tests {
     fn model(p: &[(&str, f64)]) -> FlapLagTorsion {
         FlapLagTorsion::new(&given(p), "").unwrap()
     }
-    fn err(p: &[(&str, f64)], variant: &str) -> String {
-        FlapLagTorsion::new(&given(p), variant).unwrap_err().to_string()
+    fn err(p: &[(&str, f64)], constraints: &str) -> String {
+        FlapLagTorsion::new(&given(p), constraints).unwrap_err().to_string()
     }
 
     /// A small deterministic generator (xorshift) for random test points in [-1, 1).

@@ -74,7 +74,7 @@ def python_model(
     state_groups: list[str] | None = None, state_scales: F64 | list[float] | None = None,
     control_scales: F64 | list[float] | None = None, output_scale_factor: float | None = None,
     default_disturbance: F64 | list[float] | None = None,
-    default_periods: tuple[int, int] | None = None,
+    default_periods: tuple[int, int] | list[int] | None = None,
 ) -> Model: ...
 def cfunc_model(
     rhs_address: int, constraints_address: int | None, owner: Any,
@@ -89,7 +89,7 @@ def cfunc_model(
     state_groups: list[str] | None = None, state_scales: F64 | list[float] | None = None,
     control_scales: F64 | list[float] | None = None, output_scale_factor: float | None = None,
     default_disturbance: F64 | list[float] | None = None,
-    default_periods: tuple[int, int] | None = None,
+    default_periods: tuple[int, int] | list[int] | None = None,
 ) -> Model: ...
 # only in a build with the cargo feature test-hooks (maturin develop -F test-hooks)
 def _panic_for_test() -> None: ...

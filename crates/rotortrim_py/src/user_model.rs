@@ -195,7 +195,7 @@ pub struct Meta {
     control_scales: Option<Vec<f64>>,
     output_scale_factor: Option<f64>,
     default_disturbance: Option<Vec<f64>>,
-    default_periods: Option<(usize, usize)>,
+    default_periods: Option<Vec<i64>>,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -242,7 +242,14 @@ fn spec(
     s.output_scale_factor = meta.output_scale_factor;
     s.default_disturbance = meta.default_disturbance.unwrap_or_default();
     if let Some(v) = meta.default_periods {
-        s.default_periods = v;
+        let what = format!("default_periods of model '{}'", s.name);
+        if v.len() != 2 {
+            return Err(to_pyerr(rotor_core::Error::length(&what, 2, v.len())));
+        }
+        if let Some(p) = v.iter().find(|p| **p < 1) {
+            return Err(to_pyerr(rotor_core::Error::invalid(what, format!("{p} periods: each of (controlled, free) must be at least 1"))));
+        }
+        s.default_periods = (v[0] as usize, v[1] as usize);
     }
     s.validated().py()
 }
@@ -279,7 +286,7 @@ pub fn python_model(
     control_scales: Option<Vec<f64>>,
     output_scale_factor: Option<f64>,
     default_disturbance: Option<Vec<f64>>,
-    default_periods: Option<(usize, usize)>,
+    default_periods: Option<Vec<i64>>,
 ) -> PyResult<PyModel> {
     let meta = Meta { time_unit, rate_unit, state_units, control_units, constraint_units, state_angles, control_angles, constraint_angles, state_groups, state_scales, control_scales, output_scale_factor, default_disturbance, default_periods };
     let spec = spec(name, n_states, n_controls, n_constraints, period, steps_per_period, targets, state_names, control_names, constraint_names, state_bound, meta)?;
@@ -320,7 +327,7 @@ pub fn cfunc_model(
     control_scales: Option<Vec<f64>>,
     output_scale_factor: Option<f64>,
     default_disturbance: Option<Vec<f64>>,
-    default_periods: Option<(usize, usize)>,
+    default_periods: Option<Vec<i64>>,
 ) -> PyResult<PyModel> {
     let meta = Meta { time_unit, rate_unit, state_units, control_units, constraint_units, state_angles, control_angles, constraint_angles, state_groups, state_scales, control_scales, output_scale_factor, default_disturbance, default_periods };
     let spec = spec(name, n_states, n_controls, n_constraints, period, steps_per_period, targets, state_names, control_names, constraint_names, state_bound, meta)?;

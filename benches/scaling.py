@@ -28,7 +28,8 @@ CHILD = r"""
 import json, resource, sys, time, tracemalloc
 import numpy as np
 import rotortrim
-from rotortrim.simulate import jacobian_full, discrete_model
+from rotortrim.jacobian import jacobian_full
+from rotortrim.discrete import discrete_model
 from rotortrim.floquet import floquet_of_monodromy
 
 n, central = int(sys.argv[1]), sys.argv[2] == "1"

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import rotortrim
 from rotortrim.errors import InputError
+from rotortrim.jacobian import jacobian_full
 
 X0 = np.array([0.025, 0.01, 0.015, 0.009, 0.06, 0.07])
 TH = np.array([0.04, -0.026, 0.01])
@@ -22,11 +23,11 @@ def test_exact_is_the_derivative_of_the_affine_discrete_map():
     m = rotortrim.models.flap(mu=0.35)
     x0, th = np.array([0.01, -0.02]), np.array([0.1, 0.01, -0.02])
     J = rotortrim.jacobian(m, x0, th, difference="exact")
-    F0 = rotortrim.simulate.jacobian_full(m, x0, th, difference="exact").F
+    F0 = jacobian_full(m, x0, th, difference="exact").F
     for j in range(5):
         v = np.concatenate([x0, th])
         v[j] += 1.0
-        Fj = rotortrim.simulate.jacobian_full(m, v[:2], v[2:], difference="exact").F
+        Fj = jacobian_full(m, v[:2], v[2:], difference="exact").F
         assert np.max(np.abs((Fj - F0) - J[:, j])) < 1e-13
 
 

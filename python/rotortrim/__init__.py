@@ -14,6 +14,7 @@ True
 
 from . import models
 from .autopilot import trim
+from .discrete import discrete_model, monodromy
 from .errors import (
     DimensionError,
     InputError,
@@ -25,10 +26,11 @@ from .errors import (
     TrimNotConverged,
 )
 from .floquet import FloquetResult, floquet, floquet_of_monodromy, periodic_orbit
+from .jacobian import jacobian, set_threads
 from .model import Model
+from .period_map import period_map, trajectory
 from .results import StabilizeResult, TrimResult
 from .riccati import LQR, dare, dlqr, observer_gain, place
-from .simulate import discrete_model, jacobian, period_map, set_threads, trajectory
 from .stabilize import stabilize
 from .sweep import SweepResult, read_sweep, sweep
 
@@ -37,7 +39,7 @@ __version__ = "0.1.0"
 __all__ = [
     "models", "Model", "trim", "stabilize", "floquet", "floquet_of_monodromy", "periodic_orbit",
     "dare", "dlqr", "observer_gain", "place", "LQR", "period_map", "trajectory", "jacobian",
-    "discrete_model", "set_threads", "TrimResult", "StabilizeResult", "FloquetResult",
+    "discrete_model", "monodromy", "set_threads", "TrimResult", "StabilizeResult", "FloquetResult",
     "RotortrimError", "InputError", "DimensionError", "ParameterError", "LinearAlgebraError",
     "RiccatiError", "SimulationDiverged", "TrimNotConverged", "sweep", "SweepResult",
     "read_sweep",

@@ -1,19 +1,10 @@
-"""The ``rotortrim`` command line: a thin layer over the public API.
+"""rotortrim: trim and stabilize periodic-coefficient (rotor) systems from the command line.
 
-    rotortrim models
-    rotortrim trim MODEL [--set name=value]... [--measure all|trim-errors] [--method autopilot|newton]
-                         [--max-periods N] [--tol X] [--json FILE] [--plot FILE] [--quiet]
-    rotortrim floquet MODEL [--set ...] [--json FILE]
-    rotortrim stabilize MODEL [--measure ...] [--no-control] [--periods N] [--x0 NAME=VALUE]...
-                              [--json FILE] [--plot FILE]
-    rotortrim sweep MODEL --grid NAME=START:STOP:COUNT [--grid ...] [--set ...] [--task floquet]
-                          --out FILE [--backend local|dask] [--scheduler ADDRESS] [--workers N]
-                          [--resume] [--quiet]
-    rotortrim plot-sweep FILE [--y max_multiplier|...] [--out PNG]
-    rotortrim paper --out DIR
+Trims a model with the paper's discrete auto-pilot (or Newton shooting), stabilizes one with no
+trim constraints, gives the Floquet multipliers of its periodic orbit, sweeps its parameters,
+and reproduces the paper's cases. A thin layer over the Python API (``import rotortrim``).
 
-Progress goes to stderr on a terminal only; results go to stdout. Bad input exits with status 2
-and one line; a trim that does not converge exits with status 1.
+Progress goes to stderr on a terminal only; results go to stdout.
 """
 
 from __future__ import annotations
@@ -22,16 +13,39 @@ import argparse
 import json
 import os
 import sys
+from importlib.metadata import version
 
 import numpy as np
 
 from . import models as _models
-from .errors import InputError, RotortrimError
-from .floquet import rate_unit, time_unit
+from .autopilot import STRATEGIES, trim
+from .errors import (
+    EXIT_BAD_INPUT,
+    EXIT_DIVERGED,
+    EXIT_FILE,
+    EXIT_INTERRUPTED,
+    EXIT_NOT_CONVERGED,
+    InputError,
+    OutputError,
+    RotortrimError,
+    SimulationDiverged,
+)
+from .floquet import floquet
+from .mbc import DEFAULTS as MBC_PARAMETERS
+from .mbc import floquet_report, format_floquet_report
+from .paper import run_paper
+from .results import display
+from .stabilize import stabilize
 from .sweep import cmd_plot_sweep, cmd_sweep
 
-EXIT_NOT_CONVERGED = 1
-EXIT_BAD_INPUT = 2
+EXIT_CODES = f"""exit status:
+  0    success
+  {EXIT_NOT_CONVERGED}    a trim did not converge, or some cases of a sweep failed
+  {EXIT_BAD_INPUT}    bad input: an unknown model or parameter, NaN, a malformed option
+  {EXIT_DIVERGED}    the simulation diverged (the history up to that period is still written)
+  {EXIT_FILE}    a file could not be read or written (the path and the cause are printed)
+  {EXIT_INTERRUPTED}  interrupted (Ctrl-C)
+"""
 
 
 class CliError(InputError):
@@ -85,15 +99,60 @@ class _Progress:
         if self._p is not None:
             self._p.update(self._task, completed=k, total=total, level=f"error {level:.2e}")
 
+    def finish(self, done: bool):
+        """Fill the bar when the run ended early because it converged."""
+        if self._p is not None and done:
+            task = self._p.tasks[0]
+            self._p.update(self._task, completed=task.total)
+
     def __exit__(self, *exc):
         if self._p is not None:
             self._p.__exit__(*exc)
 
 
-def _deg(name, v):
-    from .plotting import ANGLE_NAMES
+def _prepare(path: str | None) -> str | None:
+    """Create the folder of an output file; an OutputError names the path and the cause."""
+    if path:
+        folder = os.path.dirname(os.path.abspath(path))
+        try:
+            os.makedirs(folder, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"cannot create the folder of {path}: {exc.strerror or exc}") from None
+        if not os.access(folder, os.W_OK):
+            raise OutputError(f"cannot write {path}: the folder {folder} is read-only")
+    return path
 
-    return (np.degrees(v), "deg") if name in ANGLE_NAMES else (v, "")
+
+def _save(res, json_path: str | None, plot_path: str | None, matrices: bool = False) -> None:
+    """Write the JSON first (and the matrices beside it), then the plot, so that a plotting
+    failure loses no result."""
+    if json_path:
+        try:
+            res.to_json(json_path)
+            if matrices:
+                res.save_matrices(os.path.splitext(json_path)[0] + ".npz")
+        except OSError as exc:
+            raise OutputError(f"cannot write {json_path}: {exc.strerror or exc}") from None
+    if plot_path:
+        try:
+            res.plot(plot_path)
+        except OSError as exc:
+            raise OutputError(f"cannot write {plot_path}: {exc.strerror or exc}") from None
+
+
+def _diverged(exc: SimulationDiverged, args) -> int:
+    """Report a divergence: the period and the time, and the history up to it written."""
+    res = getattr(exc, "result", None)
+    print(f"rotortrim: the simulation diverged: {str(exc).splitlines()[0]}", file=sys.stderr)
+    for note in getattr(exc, "__notes__", []):
+        print(f"  {note}", file=sys.stderr)
+    if res is not None:
+        _save(res, getattr(args, "json", None), getattr(args, "plot", None))
+        written = [p for p in (getattr(args, "json", None), getattr(args, "plot", None)) if p]
+        if written:
+            print(f"  the history up to the divergence is in {', '.join(written)}",
+                  file=sys.stderr)
+    return EXIT_DIVERGED
 
 
 def _print_trim(res, out):
@@ -102,13 +161,18 @@ def _print_trim(res, out):
     print(f"trim of {res.model} ({res.method}, measured: {res.measure}): {status} in "
           f"{res.iterations} {unit}", file=out)
     for name, v in zip(res.control_names, res.controls):
-        dv, u = _deg(name, v)
-        print(f"  {name:<10} = {v:+.8f} rad" + (f"  ({dv:+.5f} {u})" if u else ""), file=out)
+        dv, u = display(res.quantities, name, v)
+        if u == "deg":
+            print(f"  {name:<10} = {v:+.8f} rad  ({dv:+.5f} deg)", file=out)
+        else:
+            print(f"  {name:<10} = {v:+.8g}" + (f" {u}" if u else ""), file=out)
     if len(res.trim_errors):
         print(f"  final max|g - d| = {np.max(np.abs(res.trim_errors[-1])):.3e}, "
               f"max|dx| = {res.periodicity[-1]:.3e}", file=out)
         print(f"  periods to 1e-3: {res.periods_to(1e-3)}, to 1e-6: {res.periods_to(1e-6)}",
               file=out)
+    print(f"  cost: {res.periods_flown} periods flown, {res.periods_jacobian} more for Jacobians, "
+          f"{res.designs} designs, {res.seconds:.3f} s", file=out)
     if res.floquet is not None:
         f = res.floquet
         print(f"  Floquet: largest |multiplier| = {f.spectral_radius:.6f} "
@@ -118,9 +182,9 @@ def _print_trim(res, out):
 def cmd_models(args):
     for info in _models.catalogue():
         print(f"{info.name}: {info.doc}")
-        if len(info.variants) > 1:
-            print(f"  constraint sets (--constraints): {', '.join(info.variants)} "
-                  f"(default {info.variants[0]})")
+        if len(info.constraint_sets) > 1:
+            print(f"  constraint sets (--constraints): {', '.join(info.constraint_sets)} "
+                  f"(default {info.constraint_sets[0]})")
         for p in info.parameters:
             d = "derived" if p.default is None else f"{p.default:g}"
             print(f"  {p.name:<14} {d:>12}   [{p.minimum:g}, {p.maximum:g}]  {p.doc}")
@@ -128,18 +192,19 @@ def cmd_models(args):
 
 
 def cmd_trim(args):
-    from .autopilot import trim
-
     model = _model(args)
-    with _Progress(args.quiet, f"trim {model.name}") as prog:
-        res = trim(model, measure=args.measure, method=args.method, max_periods=args.max_periods,
-                   tol=args.tol, observer=args.observer, steps_per_period=args.steps,
-                   progress=prog)
+    _prepare(args.json), _prepare(args.plot)
+    try:
+        with _Progress(args.quiet, f"trim {model.name}") as prog:
+            res = trim(model, measure=args.measure, method=args.method,
+                       max_periods=args.max_periods, tol=args.tol, observer=args.observer,
+                       steps_per_period=args.steps, strategy=args.strategy, rate=args.rate,
+                       progress=prog)
+            prog.finish(res.converged)
+    except SimulationDiverged as exc:
+        return _diverged(exc, args)
     _print_trim(res, sys.stdout)
-    if args.json:
-        res.to_json(args.json)
-    if args.plot:
-        res.plot(args.plot)
+    _save(res, args.json, args.plot, args.matrices)
     if not res.converged:
         print(f"rotortrim: trim did not converge to {args.tol:g} within {args.max_periods} "
               f"{'periods' if args.method == 'autopilot' else 'iterations'}", file=sys.stderr)
@@ -148,10 +213,8 @@ def cmd_trim(args):
 
 
 def cmd_floquet(args):
-    from .autopilot import trim
-    from .floquet import floquet
-
     model = _model(args)
+    _prepare(args.json)
     if model.n_constraints and not args.no_trim:
         res = trim(model, method="newton", tol=1e-10, max_periods=50,
                    steps_per_period=args.steps)
@@ -172,37 +235,32 @@ def cmd_floquet(args):
         print(text)
     else:
         extra = {}
-        unit = time_unit(model.name)
+        unit = model.time_unit
         print(f"Floquet analysis of {model.name} at its {where} "
               f"(sampling interval {fl.interval:.6g}{' ' + unit if unit else ''}):")
-        print(fl.table(time_unit=rate_unit(model.name)))
+        print(fl.table())
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"model": model.name, "parameters": model.parameters,
-                       "controls": fl.controls.tolist(), "x0": fl.x0.tolist(),
-                       "time_unit": time_unit(model.name), "rate_unit": rate_unit(model.name),
-                       **fl.to_dict(), **extra}, fh, indent=1)
+        text = json.dumps({"model": model.name, "parameters": model.parameters,
+                           "controls": fl.controls.tolist(), "x0": fl.x0.tolist(),
+                           "time_unit": model.time_unit, **fl.to_dict(), **extra}, indent=1)
+        try:
+            with open(args.json, "w") as fh:
+                fh.write(text)
+        except OSError as exc:
+            raise OutputError(f"cannot write {args.json}: {exc.strerror or exc}") from None
     return 0
 
 
-def _gr_floquet_report(model, fl, samples):
-    from .mbc import floquet_report, format_floquet_report
-
-    rep = floquet_report(fl.multipliers, fl.monodromy, fl.interval, samples or 1,
-                         **model.parameters)
+def _model_floquet_report(model, fl, samples):
+    """The multiblade report (physical frequencies, whirl labels) for a model that carries the
+    parameters of a rotor on a flexible body (:mod:`rotortrim.mbc`); None for others, which
+    print :meth:`FloquetResult.table` in their rate unit."""
+    if not set(MBC_PARAMETERS) <= set(model.parameters):
+        return None
+    rep = floquet_report(fl.multipliers, fl.monodromy, fl.interval, samples or 1, model=model)
     modes = [{k: ([v.real, v.imag] if isinstance(v, complex) else v) for k, v in md.items()}
              for md in rep["modes"]]
     return format_floquet_report(rep), {"ground_resonance": {**rep, "modes": modes}}
-
-
-#: Model-aware Floquet output: model name → f(model, FloquetResult, samples) → (text, JSON
-#: extras). Models not listed print FloquetResult.table in their rate unit.
-FLOQUET_REPORTS = {"ground-resonance": _gr_floquet_report}
-
-
-def _model_floquet_report(model, fl, samples):
-    hook = FLOQUET_REPORTS.get(model.name)
-    return None if hook is None else hook(model, fl, samples)
 
 
 def _parse_x0(items: list[str]):
@@ -230,20 +288,23 @@ def _describe_x0(res) -> str:
     parts = []
     for name, v in zip(res.state_names, res.x0):
         if v:
-            dv, u = _deg(name, v)
+            dv, u = display(res.quantities, name, v)
             parts.append(f"{name} = {dv:g} {u}" if u else f"{name} = {v:g}")
     return "from " + ", ".join(parts)
 
 
 def cmd_stabilize(args):
-    from .stabilize import stabilize
-
     model = _model(args)
     measure = args.measure
     x0 = _parse_x0(args.x0)
-    with _Progress(args.quiet, f"stabilize {model.name}") as prog:
-        res = stabilize(model, measure=measure, x0=x0, periods=args.periods,
-                        control=not args.no_control, steps_per_period=args.steps, progress=prog)
+    _prepare(args.json), _prepare(args.plot)
+    try:
+        with _Progress(args.quiet, f"stabilize {model.name}") as prog:
+            res = stabilize(model, measure=measure, x0=x0, periods=args.periods,
+                            control=not args.no_control, steps_per_period=args.steps,
+                            progress=prog)
+    except SimulationDiverged as exc:
+        return _diverged(exc, args)
     state = "controlled" if res.control else "no control"
     unit = f" {res.time_unit}" if res.time_unit else ""
     print(f"{model.name} ({state}, measured: {res.measure}), {_describe_x0(res)}, "
@@ -258,100 +319,141 @@ def cmd_stabilize(args):
         print(f"  periods to |dx| < 1e-6: {res.periods_to(1e-6)}, to 1e-8: {res.periods_to(1e-8)}")
         finals = []
         for name, v in zip(res.control_names, res.control_history[-1]):
-            dv, u = _deg(name, v)
+            dv, u = display(res.quantities, name, v)
             finals.append(f"{name} = {dv:+.6g} {u}" if u else f"{name} = {v:+.6g}")
         print("  final control (held over each period): " + ", ".join(finals))
     else:
         print(f"  |dx| per period grew x{res.periodicity[-1] / res.periodicity[0]:.3g} "
               f"({res.periodicity[0]:.3e} -> {res.periodicity[-1]:.3e})"
               if res.periodicity[0] > 0 else "")
-    if args.json:
-        res.to_json(args.json)
-    if args.plot:
-        res.plot(args.plot)
+    _save(res, args.json, args.plot, args.matrices)
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="rotortrim", description=__doc__.split("\n")[0])
-    sub = p.add_subparsers(dest="command", required=True)
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Show every option's default, and keep the description's and epilog's line breaks."""
 
-    sub.add_parser("models", help="list the built-in models with their parameters")
+
+def _sub(sub, name: str, help: str):
+    return sub.add_parser(name, help=help, description=help, formatter_class=_Formatter,
+                          epilog=EXIT_CODES)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="rotortrim", description=__doc__, epilog=EXIT_CODES,
+                                formatter_class=_Formatter)
+    p.add_argument("--version", action="version", version=f"rotortrim {version('rotortrim')}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    _sub(sub, "models", "list the built-in models with their parameters and defaults")
 
     def common(sp):
-        sp.add_argument("model", help="built-in model name (see `rotortrim models`)")
+        sp.add_argument("model", help="built-in model name (see 'rotortrim models')")
         sp.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="set a model parameter (repeatable)")
         sp.add_argument("--constraints", default=None,
-                        help="constraint set, for models that have several")
-        sp.add_argument("--steps", type=int, default=None, help="RK4 steps per period")
+                        help="constraint set, for models that have several (default: the "
+                        "model's first)")
+        sp.add_argument("--steps", type=int, default=None,
+                        help="RK4 steps per period (default: the model's own)")
 
-    t = sub.add_parser("trim", help="trim a model with the discrete auto-pilot")
+    def outputs(sp, plot=True):
+        sp.add_argument("--json", metavar="FILE", default=None,
+                        help="write the result as JSON (folders are created)")
+        if plot:
+            sp.add_argument("--plot", metavar="FILE", default=None,
+                            help="write a figure (PNG, PDF or SVG by the suffix)")
+        sp.add_argument("--matrices", action="store_true",
+                        help="also write the discrete model's matrices (A, B, G, L) beside the "
+                        "JSON, as FILE.npz (the JSON leaves them out)")
+        sp.add_argument("--quiet", action="store_true",
+                        help="no progress line (it shows only on a terminal anyway)")
+
+    t = _sub(sub, "trim", "trim a model with the discrete auto-pilot (or Newton shooting)")
     common(t)
-    t.add_argument("--measure", default="all", help="all | trim-errors | comma-separated names")
-    t.add_argument("--method", default="autopilot", choices=["autopilot", "newton"])
-    t.add_argument("--observer", default="current", choices=["current", "paper"])
-    t.add_argument("--max-periods", type=int, default=100)
-    t.add_argument("--tol", type=float, default=1e-6)
-    t.add_argument("--json", metavar="FILE")
-    t.add_argument("--plot", metavar="FILE")
-    t.add_argument("--quiet", action="store_true")
+    t.add_argument("--measure", default="all",
+                   help="what the loop measures: all | trim-errors | comma-separated names")
+    t.add_argument("--method", default="autopilot", choices=["autopilot", "newton"],
+                   help="the discrete auto-pilot, or Newton periodic shooting (a cross-check)")
+    t.add_argument("--observer", default="current", choices=["current", "paper"],
+                   help="the estimator when not everything is measured")
+    t.add_argument("--strategy", default="paper", choices=list(STRATEGIES),
+                   help="how the gains follow the orbit: one design at the initial guess "
+                   "(paper), re-designed every period from the exact Jacobian of the period "
+                   "flown (scheduled), or by Broyden updates (secant); see docs/autopilot.md")
+    t.add_argument("--rate", type=float, default=1.0,
+                   help="prescribed rate α in (0, 1]: every closed-loop eigenvalue inside |z| < α "
+                   "(1: the paper's unit-weight design)")
+    t.add_argument("--max-periods", type=int, default=100,
+                   help="bound on the periods flown (Newton: iterations)")
+    t.add_argument("--tol", type=float, default=1e-6,
+                   help="tolerance on max|g - d| and max|dx| per period")
+    outputs(t)
 
-    f = sub.add_parser("floquet", help="Floquet multipliers of the (trimmed) periodic orbit")
+    f = _sub(sub, "floquet", "Floquet multipliers of the (trimmed) periodic orbit")
     common(f)
     f.add_argument("--samples", type=int, default=1, help="samples per period (blade passages)")
     f.add_argument("--no-trim", action="store_true", help="analyse at zero controls, untrimmed")
-    f.add_argument("--json", metavar="FILE")
+    f.add_argument("--json", metavar="FILE", default=None,
+                   help="write the multipliers and modes as JSON (folders are created)")
 
-    s = sub.add_parser("stabilize", help="stabilize a model with no trim constraints")
+    s = _sub(sub, "stabilize", "stabilize a model with no trim constraints")
     common(s)
     s.add_argument("--measure", default="all", help="all | comma-separated state names")
     s.add_argument("--no-control", action="store_true", help="free response, no feedback")
     s.add_argument("--periods", type=int, default=None,
-                   help="periods to fly (default: the model's; ground-resonance 150, 40 free; "
-                   "else 50)")
+                   help="periods to fly (default: the model's own, controlled or free; 50 unless "
+                   "the model declares otherwise)")
     s.add_argument("--x0", action="append", default=[], metavar="NAME=VALUE",
                    help="initial disturbance, repeatable (model units; 'deg' suffix for degrees, "
-                   "e.g. roll=2deg); states not named start at zero. Default: the model's "
-                   "(ground-resonance: roll = 1 deg), else zeros")
-    s.add_argument("--json", metavar="FILE")
-    s.add_argument("--plot", metavar="FILE")
-    s.add_argument("--quiet", action="store_true")
+                   "e.g. roll=2deg); states not named start at zero (default: the model's own "
+                   "disturbance, e.g. a roll step of 1 deg, else zeros)")
+    outputs(s)
 
-    sw = sub.add_parser("sweep", help="trim/Floquet/stabilize over a parameter grid, rows "
-                        "written as each case finishes")
+    sw = _sub(sub, "sweep", "trim/Floquet/stabilize over a parameter grid, rows written as each "
+              "case finishes")
     common(sw)
     sw.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:COUNT",
                     help="a swept parameter (repeatable; several give their product); also "
                     "NAME=v1,v2,...")
-    sw.add_argument("--task", default="floquet", choices=["trim", "floquet", "stabilize"])
-    sw.add_argument("--out", required=True, metavar="FILE", help="the sweep file (.csv)")
-    sw.add_argument("--backend", default="local", choices=["local", "dask"])
+    sw.add_argument("--task", default="floquet", choices=["trim", "floquet", "stabilize"],
+                    help="what runs at each grid point")
+    sw.add_argument("--out", required=True, metavar="FILE",
+                    help="the sweep file (.csv, or .parquet with pyarrow)")
+    sw.add_argument("--backend", default="local", choices=["local", "dask"],
+                    help="worker processes on this machine, or a Dask cluster")
     sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="dask scheduler address (default: start a LocalCluster)")
     sw.add_argument("--workers", type=int, default=None,
                     help="worker processes (default: the cores; dask LocalCluster: 2)")
     sw.add_argument("--resume", action="store_true", help="skip the cases already in FILE")
+    sw.add_argument("--retry-failed", action="store_true",
+                    help="with --resume: run again the cases that failed")
     sw.add_argument("--no-warm-start", action="store_true",
                     help="start every case cold (no continuation along the grid)")
     sw.add_argument("--compare-cold", action="store_true",
                     help="also run warm-started cases cold, to report the periods saved")
-    sw.add_argument("--samples", type=int, default=None, help="samples per period")
-    sw.add_argument("--tol", type=float, default=None)
-    sw.add_argument("--max-periods", type=int, default=None)
-    sw.add_argument("--method", default=None, choices=["autopilot", "newton"])
-    sw.add_argument("--quiet", action="store_true")
+    sw.add_argument("--samples", type=int, default=None,
+                    help="samples per period (default: 1)")
+    sw.add_argument("--tol", type=float, default=None, help="tolerance (default: the task's)")
+    sw.add_argument("--max-periods", type=int, default=None,
+                    help="bound on periods per case (default: the task's)")
+    sw.add_argument("--method", default=None, choices=["autopilot", "newton"],
+                    help="trim method (default: autopilot)")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
 
-    ps = sub.add_parser("plot-sweep", help="plot a sweep file: a line for one swept parameter, "
-                        "a heat map for two, |multiplier| = 1 marked")
-    ps.add_argument("file", help="a sweep file written by `rotortrim sweep`")
+    ps = _sub(sub, "plot-sweep", "plot a sweep file: a line for one swept parameter, a heat map "
+              "for two, |multiplier| = 1 marked")
+    ps.add_argument("file", help="a sweep file written by 'rotortrim sweep'")
     ps.add_argument("--y", default="max_multiplier", help="the column to plot")
-    ps.add_argument("--x", default=None, help="the swept parameter on the x axis")
-    ps.add_argument("--out", default=None, metavar="PNG", help="default: FILE with .png")
+    ps.add_argument("--x", default=None, help="the swept parameter on the x axis (default: "
+                    "the first)")
+    ps.add_argument("--out", default=None, metavar="PNG", help="the figure (default: FILE with "
+                    ".png)")
 
-    pp = sub.add_parser("paper", help="reproduce the paper's cases and figures")
-    pp.add_argument("--out", default="paper-out", help="output directory")
-    pp.add_argument("--quiet", action="store_true")
+    pp = _sub(sub, "paper", "reproduce the paper's cases and figures")
+    pp.add_argument("--out", default="paper-out", help="output directory (created)")
+    pp.add_argument("--quiet", action="store_true", help="print nothing but errors")
     return p
 
 
@@ -364,20 +466,27 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         if args.command == "paper":
-            from .paper import run_paper
-
             return run_paper(args.out, quiet=args.quiet)
         return COMMANDS[args.command](args)
-    except (CliError, RotortrimError, ValueError, TypeError) as exc:
+    except OutputError as exc:
+        print(f"rotortrim: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return EXIT_FILE
+    except SimulationDiverged as exc:
+        return _diverged(exc, args)
+    except (CliError, RotortrimError, ValueError, TypeError, OverflowError) as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"rotortrim: error: {msg}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("rotortrim: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except BrokenPipeError:  # e.g. `rotortrim models | head`: stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as exc:  # a file the command reads or writes
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"rotortrim: error: cannot access{where}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_FILE
 
 
 if __name__ == "__main__":

@@ -65,6 +65,20 @@ class TrimNotConverged(RotortrimError, RuntimeError):
         self.result = result
 
 
+class OutputError(RotortrimError, OSError):
+    """A result could not be written or an input file read (missing or read-only folder, full
+    disk, missing file); the message names the path and the cause."""
+
+
+#: The exit codes of the ``rotortrim`` command line.
+EXIT_OK = 0
+EXIT_NOT_CONVERGED = 1  # a trim did not converge; some cases of a sweep failed
+EXIT_BAD_INPUT = 2  # an unknown model or parameter, NaN, a malformed option
+EXIT_DIVERGED = 3  # the simulation blew up (the history up to it is written)
+EXIT_FILE = 4  # a file could not be read or written
+EXIT_INTERRUPTED = 130
+
+
 @contextmanager
 def noting(note: str):
     """Add ``note`` (e.g. the period of a trim) to any exception passing through."""

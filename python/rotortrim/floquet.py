@@ -8,33 +8,14 @@ import numpy as np
 
 from . import _core
 from ._validate import any_matrix, matrix, positive_float, vector
-from .errors import TrimNotConverged
+from .errors import InputError, LinearAlgebraError, TrimNotConverged
+from .jacobian import jacobian_full
 from .model import as_model
-from .simulate import jacobian_full
-
-#: Physical meaning of the state-name stems, for mode labels.
-GROUP_LABELS = {"beta": "flap", "zeta": "lag", "theta": "pitch", "xi": "lag"}
-
-#: The independent variable of each built-in model: seconds for ``ground-resonance``; the blade
-#: azimuth ψ = Ωt (rad, one revolution = 2π) for the blade models.
-TIME_UNITS = {"ground-resonance": "s", "flap": "rad", "flap-lag-torsion": "rad"}
-
-#: The unit of Floquet exponents (damping, frequency) per model: 1/s for ``ground-resonance``;
-#: "per rev" (multiples of Ω, since d/dψ = Ω⁻¹ d/dt) for the blade models whose time is ψ.
-RATE_UNITS = {"ground-resonance": "1/s", "flap": "per rev", "flap-lag-torsion": "per rev"}
+from .period_map import check_steps
 
 
-def time_unit(model_name: str) -> str:
-    """The time unit of a model ("" when unknown, e.g. your own equations)."""
-    return TIME_UNITS.get(model_name, "")
-
-
-def rate_unit(model_name: str) -> str:
-    """The unit of a model's Floquet exponents ("1/time" when unknown)."""
-    return RATE_UNITS.get(model_name, "1/time")
-
-
-def _stem(name: str) -> str:
+def stem(name: str) -> str:
+    """The group stem of a state name: ``beta1_dot`` → ``beta``."""
     base = name[:-4] if name.endswith("_dot") else name
     return base.rstrip("0123456789") or base
 
@@ -57,6 +38,9 @@ class FloquetResult:
     x0: np.ndarray | None = None
     controls: np.ndarray | None = None
     labels: list[str] = field(default_factory=list)
+    groups: list[str] = field(default_factory=list)  # the mode group of each state
+    rate_unit: str = "1/time"  # of the exponents, damping and frequencies
+    periods: int = 0  # sampling intervals simulated for the analysis (orbit search included)
 
     @property
     def modulus(self) -> np.ndarray:
@@ -84,7 +68,7 @@ class FloquetResult:
 
     def participation(self) -> list[dict[str, float]]:
         """For each mode, the share of |eigenvector|² in each group of states (flap, lag, …)."""
-        groups = [GROUP_LABELS.get(_stem(n), _stem(n)) for n in self.state_names]
+        groups = self.groups or [stem(n) for n in self.state_names]
         names = list(dict.fromkeys(groups))  # in order of first appearance
         index = {g: i for i, g in enumerate(names)}
         rows = np.array([index[g] for g in groups], dtype=int)
@@ -109,10 +93,12 @@ class FloquetResult:
             "labels": list(self.labels),
             "spectral_radius": self.spectral_radius,
             "stable": self.stable,
+            "rate_unit": self.rate_unit,
         }
 
-    def table(self, time_unit: str = "1/time") -> str:
-        """A text table of the modes."""
+    def table(self, time_unit: str | None = None) -> str:
+        """A text table of the modes (rates in ``time_unit``, default :attr:`rate_unit`)."""
+        time_unit = self.rate_unit if time_unit is None else time_unit
         rows = [f"{'mode':>4} {'label':<8} {'|Λ|':>10} {'Λ':>26} {'damping':>12} {'frequency':>12}"]
         for k, z in enumerate(self.multipliers):
             lab = self.labels[k] if k < len(self.labels) else ""
@@ -127,30 +113,51 @@ class FloquetResult:
         return "\n".join(rows)
 
 
-def floquet_of_monodromy(phi, interval: float, state_names=None) -> FloquetResult:
-    """Decompose a monodromy matrix Φ sampled over ``interval``."""
+def floquet_of_monodromy(phi, interval: float, state_names=None, *, groups=None,
+                         rate_unit: str = "1/time") -> FloquetResult:
+    """Decompose a monodromy matrix Φ sampled over ``interval``; ``groups`` (one per state, e.g.
+    a model's ``state_groups``) label the modes by where their eigenvectors live (default: the
+    stems of the state names)."""
     phi = any_matrix(phi, "monodromy matrix")
     phi = matrix(phi, (phi.shape[0], phi.shape[0]), "monodromy matrix")
     interval = positive_float(interval, "interval")
     mult, vecs, expo = _core.floquet(phi, interval)
     names = list(state_names) if state_names is not None else [f"x{i}" for i in range(len(mult))]
-    res = FloquetResult(mult, expo, vecs, phi, float(interval), names)
+    groups = list(groups) if groups is not None else [stem(n) for n in names]
+    if len(groups) != len(names):
+        raise InputError(f"groups has {len(groups)} entries for {len(names)} states")
+    res = FloquetResult(mult, expo, vecs, phi, float(interval), names, groups=groups,
+                        rate_unit=rate_unit)
     res.labels = [max(p, key=p.get) if p else "" for p in res.participation()]
     return res
 
 
 def periodic_orbit(model, controls, x0=None, *, tol=1e-11, max_iter=30, **sampling) -> np.ndarray:
     """The initial state of the periodic orbit at fixed controls, by Newton shooting on x."""
+    return shoot_orbit(model, controls, x0, tol=tol, max_iter=max_iter, **sampling)[0]
+
+
+def shoot_orbit(model, controls, x0=None, *, tol=1e-11, max_iter=30, **sampling):
+    """Newton shooting on x(τ) − x0 = 0 at fixed controls: (x0 of the orbit, its last Jacobian,
+    the sampling intervals simulated). The one periodic-orbit search of rotortrim."""
     model = as_model(model)
     n = model.n_states
     x = np.zeros(n) if x0 is None else vector(x0, n, "x0")
     th = vector(controls, model.n_controls, "controls")
+    periods = 0
     for _ in range(max_iter):
         jr = jacobian_full(model, x, th, **sampling)
+        periods += jr.periods
         r = jr.F[:n]
         if np.max(np.abs(r), initial=0.0) < tol * max(1.0, np.max(np.abs(x), initial=0.0)):
-            return x
-        x = x - np.linalg.solve(jr.J[:n, :n], r)
+            return x, jr, periods
+        try:
+            x = x - np.linalg.solve(jr.J[:n, :n], r)
+        except np.linalg.LinAlgError:
+            raise LinearAlgebraError(
+                f"model '{model.name}' has no isolated periodic orbit at these controls: "
+                f"Φ − I is singular (a Floquet multiplier equals 1), so x(τ) = x0 does not fix "
+                f"x0") from None
     raise TrimNotConverged(f"no periodic orbit found within {max_iter} Newton iterations")
 
 
@@ -178,13 +185,16 @@ def floquet(model, *, controls=None, x0=None, steps_per_period=None, samples_per
                     difference=difference)
     th = np.zeros(model.n_controls) if controls is None else vector(controls, model.n_controls,
                                                                     "controls")
+    check_steps(model, steps_per_period, th)
+    periods = 0
     if find_orbit:
-        x = periodic_orbit(model, th, x0, **sampling)
+        x, jr, periods = shoot_orbit(model, th, x0, **sampling)
     else:
         x = np.zeros(model.n_states) if x0 is None else vector(x0, model.n_states, "x0")
-    jr = jacobian_full(model, x, th, **sampling)
-    n = model.n_states
-    phi = jr.J[:n, :n] + np.eye(n)
-    res = floquet_of_monodromy(phi, model.period / samples_per_period, model.state_names)
-    res.x0, res.controls = x, th
+        jr = jacobian_full(model, x, th, **sampling)
+        periods = jr.periods
+    res = floquet_of_monodromy(jr.monodromy(model.n_states), model.period / samples_per_period,
+                               model.state_names, groups=model.state_groups,
+                               rate_unit=model.rate_unit)
+    res.x0, res.controls, res.periods = x, th, periods
     return res

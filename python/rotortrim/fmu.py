@@ -31,7 +31,6 @@ from pathlib import Path
 import numpy as np
 
 from .errors import DimensionError, InputError, ParameterError, RotortrimError, SimulationDiverged
-from .simulator import Simulator
 
 CONSTRAINT_KINDS = ("integral", "mean", "sample")
 
@@ -70,7 +69,7 @@ class _Token:
 REAL_TYPES = ("Real", "Float64")
 
 
-class FMUSimulator(Simulator):
+class FMUSimulator:
     """An FMI 2.0 or 3.0 co-simulation FMU as a ``Simulator``: controls are FMU inputs held over
     each period, constraints and outputs are FMU variables (scalar Real in FMI 2.0, Float64 in
     FMI 3.0).

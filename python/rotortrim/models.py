@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from . import _core
 from .errors import InputError, ParameterError
-from .model import Model
+from .model import Model, builtin, builtin_names
 
 
 @dataclass(frozen=True)
@@ -31,8 +31,13 @@ class ParameterInfo:
 class ModelInfo:
     name: str
     doc: str
-    variants: list[str]
+    constraint_sets: list[str]  # the first is the default; empty when the model has one
     parameters: list[ParameterInfo]
+
+    @property
+    def variants(self) -> list[str]:
+        """Deprecated name of :attr:`constraint_sets`."""
+        return self.constraint_sets
 
 
 def catalogue() -> list[ModelInfo]:
@@ -44,7 +49,8 @@ def catalogue() -> list[ModelInfo]:
 
 
 def names() -> list[str]:
-    return [m.name for m in catalogue()]
+    """The names of the built-in models."""
+    return builtin_names()
 
 
 def get(name: str, *, constraints: str | None = None, **params: float) -> Model:
@@ -68,9 +74,7 @@ def get(name: str, *, constraints: str | None = None, **params: float) -> Model:
             values.append((key, float(value)))
         except (TypeError, ValueError):
             raise InputError(f"parameter '{key}' must be a number; found {value!r}") from None
-    variant = constraints or ""
-    core = _core.builtin_model(name, values, variant)
-    return Model(core, variant=variant)
+    return builtin(name, constraints or "", dict(values))
 
 
 def flap(**params: float) -> Model:

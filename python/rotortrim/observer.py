@@ -19,6 +19,16 @@ import numpy as np
 from ._validate import any_matrix
 from .errors import DimensionError, InputError
 
+#: The estimators: "current" (the estimate uses the newest measurement) and "paper" (Eq. (15)).
+OBSERVERS = ("current", "paper")
+
+
+def check_observer(kind) -> str:
+    """``kind`` if it is one of :data:`OBSERVERS`; an InputError otherwise."""
+    if kind not in OBSERVERS:
+        raise InputError(f"observer must be 'current' or 'paper', not {kind!r}")
+    return kind
+
 
 def measurement_matrix(measure, z_names: list[str], n_states: int):
     """C for ``measure``: None/"all" → None (everything measured), "trim-errors" → [0 | I],
@@ -55,8 +65,7 @@ class Estimator:
     """Ẑ from Y = C Z, one sample at a time."""
 
     def __init__(self, A, B, C, L, kind: str = "current"):
-        if kind not in ("current", "paper"):
-            raise InputError(f"observer must be 'current' or 'paper', not {kind!r}")
+        check_observer(kind)
         self.A, self.B, self.C, self.L, self.kind = A, B, C, L, kind
         self.z = np.zeros(A.shape[0])
         self.Ac = A - L @ C @ A

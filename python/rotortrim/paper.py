@@ -20,6 +20,8 @@ import numpy as np
 from . import models
 from .autopilot import trim
 from .errors import RotortrimError, SimulationDiverged
+from .plotting import plot_trim
+from .stabilize import stabilize
 
 UNSTABLE = dict(omega_zeta=0.70, mu=0.4, dpl=-0.01)
 
@@ -37,6 +39,10 @@ class Case:
 #: this model's weak pitch-to-lag coupling the single design is too fragile (docs/paper_cases.md).
 RELIN = {"relinearize": 5}
 
+#: Case 3 with the gains following the orbit: each period's exact Jacobian re-designs G (and L)
+#: for a prescribed rate of 0.9 per period (not in the paper; docs/autopilot.md).
+SCHEDULED = {"strategy": "scheduled", "rate": 0.9}
+
 CASES = [
     Case("case1", "baseline, all states measured", {}, "all"),
     Case("case2", "baseline, trim errors only", {}, "trim-errors"),
@@ -45,6 +51,10 @@ CASES = [
     Case("case3-relin", "unstable, trim errors only, re-linearized every 5", UNSTABLE,
          "trim-errors", RELIN),
     Case("case3-all-relin", "unstable, all states, re-linearized every 5", UNSTABLE, "all", RELIN),
+    Case("case3-scheduled", "unstable, trim errors only, scheduled gains (rate 0.9)", UNSTABLE,
+         "trim-errors", SCHEDULED),
+    Case("case3-all-scheduled", "unstable, all states, scheduled gains (rate 0.9)", UNSTABLE,
+         "all", SCHEDULED),
 ]
 
 
@@ -62,8 +72,6 @@ def _trim_case(case: Case, max_periods: int):
 
 def run_paper(out: str, quiet: bool = False, max_periods: int = 400) -> int:
     """Run every case, write figures and JSON to ``out``, print the table; return an exit code."""
-    from .plotting import plot_trim
-
     os.makedirs(out, exist_ok=True)
     say = (lambda *a: None) if quiet else print
     rows, runs = [], {}
@@ -88,6 +96,8 @@ def run_paper(out: str, quiet: bool = False, max_periods: int = 400) -> int:
             "multipliers": [[z.real, z.imag] for z in fl.multipliers],
             "options": case.options,
             "periods_simulated": res.periods_simulated,
+            "periods_flown": res.periods_flown, "periods_jacobian": res.periods_jacobian,
+            "designs": res.designs, "seconds": res.seconds,
             "closed_loop_spectral_radius": res.extra.get("closed_loop_spectral_radius"),
             "observer_spectral_radius": res.extra.get("observer_spectral_radius"),
         })
@@ -97,9 +107,11 @@ def run_paper(out: str, quiet: bool = False, max_periods: int = 400) -> int:
     plot_trim(runs["case2"], os.path.join(out, "fig1b_case2_vs_case1.png"), overlay=runs["case1"],
               labels=("trim errors only", "all states"),
               title="Trim-errors-only (observer, solid) against all states measured (dashed)")
-    plot_trim(runs["case3"], os.path.join(out, "fig2_case3.png"), overlay=runs["case3-all"],
-              labels=("observer", "all states"),
-              title="Fig. 2: unstable rotor, observer (solid) and all states measured (dashed)")
+    plot_trim(runs["case3"], os.path.join(out, "fig2_case3.png"),
+              overlay=[runs["case3-all"], runs["case3-scheduled"], runs["case3-all-scheduled"]],
+              labels=("observer, one design", "all states, one design",
+                      "observer, scheduled", "all states, scheduled"),
+              title="Fig. 2: unstable rotor: the paper's single design and the scheduled gains")
     plot_trim(runs["case3-relin"], os.path.join(out, "fig2b_case3_relinearized.png"),
               overlay=runs["case3-all-relin"], labels=("observer", "all states"),
               title="Unstable rotor, Jacobian and gains re-linearized every 5 periods")
@@ -116,8 +128,6 @@ def run_paper(out: str, quiet: bool = False, max_periods: int = 400) -> int:
 
 def _ground_resonance(out: str, say) -> dict:
     """Figs. 3 and 4; skipped (with a line saying why) if stabilization is not available."""
-    from .stabilize import stabilize
-
     try:
         model = models.ground_resonance()
         ctl = stabilize(model, measure=["pitch", "roll"])

@@ -1,11 +1,13 @@
-"""Figures (matplotlib, imported lazily: ``pip install rotortrim[plot]``)."""
+"""Figures (matplotlib, imported when a figure is made, so that `import rotortrim` stays light)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-#: Quantities shown in degrees (the models carry radians).
-ANGLE_NAMES = {"beta0", "beta1c", "beta1s", "theta0", "theta_s", "theta_c", "pitch", "roll"}
+from .bands import band_scan
+from .errors import InputError
+
+#: Axis and legend labels of some quantities (by quantity name; others show their name).
 LABELS = {
     "beta0": r"$\beta_0 - \beta_{0,d}$", "beta1c": r"$\beta_{1c} - \beta_{1c,d}$",
     "beta1s": r"$\beta_{1s} - \beta_{1s,d}$", "theta0": r"$\theta_0$", "theta_s": r"$\theta_s$",
@@ -30,47 +32,92 @@ def _interactive() -> bool:
     return matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "ps", "cairo")
 
 
-def _deg(name: str, values: np.ndarray):
-    if name in ANGLE_NAMES:
-        return np.degrees(values), "deg"
-    return values, ""
+def _deg(result, name: str, values: np.ndarray):
+    """Angles in degrees, other quantities in their own unit (the result carries the model's)."""
+    unit, angle = result.quantities.get(name, ("", False))
+    return (np.degrees(values), "deg") if angle else (values, unit)
 
 
-def plot_trim(result, path=None, *, overlay=None, labels=("", ""), title=None):
+#: Line styles and markers of the overlaid runs: each differs from the main run's (solid, dots)
+#: in style, width and marker, so that a run that coincides with another stays visible.
+OVERLAY_STYLES = [("--", "x", 2.4), (":", "+", 2.0), ("-.", "^", 1.6), ((0, (1, 3)), "s", 1.4)]
+
+
+def _units_label(result, names) -> str:
+    """'(rad, rad/s)' for the units of ``names`` (angles in rad: the log panel is not in deg)."""
+    units = sorted({result.quantities.get(nm, ("", False))[0] for nm in names} - {""})
+    return f" ({', '.join(units)})" if units else ""
+
+
+def _robust_limits(values: list[np.ndarray]):
+    """y-limits that hold every run that stayed bounded (a diverging run's spike is clipped)."""
+    finite = [v[np.isfinite(v)] for v in values if np.size(v)]
+    finite = [v for v in finite if v.size]
+    if not finite:
+        return None
+    lo = min(float(v.min()) for v in finite)
+    hi = max(float(v.max()) for v in finite)
+    pad = 0.08 * (hi - lo) if hi > lo else max(abs(hi), 1e-12) * 0.1
+    return lo - pad, hi + pad
+
+
+def plot_trim(result, path=None, *, overlay=None, labels=None, title=None):
     """Trim errors (top) and controls (middle) against period, the paper's Fig. 1 layout, with the
     convergence on a log scale below (max|g − d| and max|Δx| per period, the tolerance dashed).
 
-    ``overlay`` is a second TrimResult drawn dashed on the same axes (e.g. the all-states-measured
-    run beside the observer run, as in the paper's Fig. 2)."""
+    ``overlay`` is another TrimResult, or a list of them, drawn on the same axes in the styles
+    of :data:`OVERLAY_STYLES` (e.g. the all-states-measured run beside the observer run, as in
+    the paper's Fig. 2); ``labels`` names the main run and each overlay. The value axes hold
+    the runs that stayed bounded; a diverging run is clipped and its last period marked."""
     plt = _plt()
+    overlays = [] if overlay is None else (list(overlay) if isinstance(overlay, (list, tuple))
+                                           else [overlay])
+    labels = list(labels) if labels is not None else [""] * (1 + len(overlays))
+    labels += [""] * (1 + len(overlays) - len(labels))
     fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(7.5, 8.5), sharex=True,
                                         constrained_layout=True,
                                         gridspec_kw={"height_ratios": [3, 3, 2]})
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    runs = [(result, "-", labels[0])] + ([(overlay, "--", labels[1])] if overlay is not None else [])
+    runs = [(result, ("-", "o", 1.2), labels[0])] + [
+        (res, OVERLAY_STYLES[i % len(OVERLAY_STYLES)], labels[i + 1])
+        for i, res in enumerate(overlays)]
     unit_e = unit_c = ""
-    for res, style, lab in runs:
+    bounded_e, bounded_c = [], []
+    for res, (style, mark, width), lab in runs:
         k = np.arange(1, len(res.trim_errors) + 1)
-        marker = "o" if style == "-" and len(k) <= 60 else None
+        every = max(1, len(k) // 30)
         suffix = f" {lab}" if lab else ""
+        bounded = bool(res.converged) or res is result
         for i, name in enumerate(res.constraint_names):
-            v, unit_e = _deg(name, res.trim_errors[:, i])
-            ax1.plot(k, v, style, color=colors[i % len(colors)], marker=marker, ms=3,
-                     label=f"{LABELS.get(name, name)}{suffix}")
+            v, unit_e = _deg(res, name, res.trim_errors[:, i])
+            ax1.plot(k, v, linestyle=style, color=colors[i % len(colors)], marker=mark, ms=3.5,
+                     markevery=every, lw=width, mfc="none", label=f"{LABELS.get(name, name)}{suffix}")
+            if bounded:
+                bounded_e.append(v)
         for i, name in enumerate(res.control_names):
-            v, unit_c = _deg(name, res.control_history[:, i])
-            ax2.plot(k, v, style, color=colors[i % len(colors)], marker=marker, ms=3,
-                     label=f"{LABELS.get(name, name)}{suffix}")
+            v, unit_c = _deg(res, name, res.control_history[:, i])
+            ax2.plot(k, v, linestyle=style, color=colors[i % len(colors)], marker=mark, ms=3.5,
+                     markevery=every, lw=width, mfc="none", label=f"{LABELS.get(name, name)}{suffix}")
+            if bounded:
+                bounded_c.append(v)
         if len(k):
-            ax3.semilogy(k, np.max(np.abs(res.trim_errors), axis=1), style, color="C3",
-                         label=f"max|g − d|{suffix}")
-            ax3.semilogy(k, np.maximum(res.periodicity, 1e-300), style, color="C7",
-                         label=f"max|Δx|{suffix}")
+            ax3.semilogy(k, np.max(np.abs(res.trim_errors), axis=1), linestyle=style,
+                         color="C3", lw=width, label=f"max|g − d|{suffix}")
+            ax3.semilogy(k, np.maximum(res.periodicity, 1e-300), linestyle=style, color="C7",
+                         lw=width, label=f"max|Δx|{suffix}")
+            if not res.converged and res.extra.get("diverged_in_period"):
+                ax3.axvline(k[-1], color="0.3", lw=0.8, ls=style)
+                ax3.annotate(f"diverged{suffix}", xy=(k[-1], ax3.get_ylim()[1]), fontsize=7,
+                             ha="right", va="top", rotation=90)
+    for ax, vals in ((ax1, bounded_e), (ax2, bounded_c)):
+        lim = _robust_limits(vals)
+        if lim is not None:
+            ax.set_ylim(*lim)
     ax3.axhline(result.tol, color="0.4", lw=0.8, ls=":", label=f"tol {result.tol:g}")
     ax1.axhline(0, color="0.6", lw=0.8)
     ax1.set_ylabel(f"trim error{f' ({unit_e})' if unit_e else ''}")
     ax2.set_ylabel(f"control{f' ({unit_c})' if unit_c else ''}")
-    ax3.set_ylabel("error (rad)")
+    ax3.set_ylabel("error" + _units_label(result, result.state_names + result.constraint_names))
     ax3.set_xlabel("period (revolution) n")
     for ax in (ax1, ax2, ax3):
         ax.legend(fontsize=7, ncol=2)
@@ -84,10 +131,23 @@ def plot_trim(result, path=None, *, overlay=None, labels=("", ""), title=None):
     return fig
 
 
+def _at_least_a_decade(ax, values) -> None:
+    """Widen a log axis to whole decades, so that it shows at least two labelled ticks."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v) & (v > 0)]
+    if v.size:
+        lo, hi = np.floor(np.log10(v.min())), np.ceil(np.log10(v.max()))
+        if hi - lo < 1:
+            hi = lo + 1
+        ax.set_ylim(10.0 ** lo, 10.0 ** hi)
+
+
 #: Display names of states and controls in the stabilization plots.
 NAMES = {"roll": "roll", "pitch": "pitch", "roll_moment": "roll moment M"}
-#: Units of the controls, for axis labels.
-CONTROL_UNITS = {"roll_moment": "N·m"}
+
+
+def _unit(result, name: str) -> str:
+    return result.quantities.get(name, ("", False))[0]
 
 
 def _time_label(unit) -> str:
@@ -120,10 +180,10 @@ def plot_stabilize(result, path=None, *, outputs=("roll", "pitch"), overlay=None
     edges = tau * np.arange(n_per + 1)
     colors = {"roll": "tab:blue", "pitch": "tab:orange"}
     for ax, name in zip(axes, outputs):
-        v, unit = _deg(name, result.state(name))
+        v, unit = _deg(result, name, result.state(name))
         c = colors.get(name, None)
         if overlay is not None:
-            ov, _ = _deg(name, overlay.state(name))
+            ov, _ = _deg(overlay, name, overlay.state(name))
             ax.plot(overlay.t, ov, "--", lw=0.8, color="0.55", label="no control")
         ax.plot(result.t, v, lw=1.0, color=c, label="controlled" if overlay is not None else None)
         ax.axhline(0.0, color="0.4", lw=0.6)
@@ -142,13 +202,13 @@ def plot_stabilize(result, path=None, *, outputs=("roll", "pitch"), overlay=None
             if single:
                 v = vals[-1]
                 final = (f"{v:,.0f}" if abs(v) >= 100 else f"{v:.4g}").replace("-", "\u2212")
-                ax.annotate(f"final {final} {CONTROL_UNITS.get(name, '')}".rstrip(),
+                ax.annotate(f"final {final} {_unit(result, name)}".rstrip(),
                             xy=(edges[-1], v), xytext=(-4, 6), textcoords="offset points",
                             ha="right", fontsize=8, color=c)
         if not single:
             ax.legend(fontsize=8, ncol=len(result.control_names), loc="best")
         ax.axhline(0.0, color="0.4", lw=0.6)
-        unit = {CONTROL_UNITS.get(nm, "") for nm in result.control_names} - {""}
+        unit = {_unit(result, nm) for nm in result.control_names} - {""}
         label = ", ".join(NAMES.get(nm, nm) for nm in result.control_names)
         ax.set_ylabel(label + (f" ({unit.pop()})" if len(unit) == 1 else ""))
         fmt = ScalarFormatter(useMathText=True)
@@ -160,6 +220,7 @@ def plot_stabilize(result, path=None, *, outputs=("roll", "pitch"), overlay=None
     from matplotlib.ticker import NullFormatter
 
     ax.yaxis.set_minor_formatter(NullFormatter())
+    _at_least_a_decade(ax, per)
     if result.tol and result.control:
         ax.axhline(result.tol, color="0.3", ls=":", lw=1.0)
         ax.annotate(f"tol {result.tol:g}", xy=(edges[0], result.tol), xytext=(2, 3),
@@ -171,7 +232,7 @@ def plot_stabilize(result, path=None, *, outputs=("roll", "pitch"), overlay=None
             a.axvline(edges[settled], color="tab:red", lw=0.6, alpha=0.4)
         ax.annotate(f"settled: period {settled}", xy=(edges[settled], per.max()),
                     xytext=(4, -10), textcoords="offset points", fontsize=8, color="tab:red")
-    ax.set_ylabel(r"max$|\Delta x|$ per period")
+    ax.set_ylabel(r"max$|\Delta x|$ per period" + _units_label(result, result.state_names))
     ax.set_xlabel(_time_label(result.time_unit))
     ax.set_xlim(0.0, edges[-1])
     for a in axes:
@@ -217,9 +278,6 @@ def plot_sweep(result, path=None, *, y: str = "max_multiplier", x: str | None = 
     """A stability map of a sweep: ``y`` against one swept parameter (a line, the unstable
     intervals shaded) or a heat map over two (the boundary drawn as a contour), with the
     unit-circle boundary |Λ| = 1 (or zero damping) marked and failed cases crossed."""
-    from .errors import InputError
-    from .sweep import _band_scan
-
     plt = _plt()
     swept = list(result.swept)
     if x is not None:
@@ -243,7 +301,7 @@ def plot_sweep(result, path=None, *, y: str = "max_multiplier", x: str | None = 
         if level is not None:
             ax.axhline(level, color="k", ls="--", lw=1, label=level_label)
             sign = 1.0 if level == 1.0 else -1.0  # unstable: |Λ| above 1, damping below 0
-            for k, (lo, hi) in enumerate(_band_scan(xs, sign * v, sign * level)):
+            for k, (lo, hi) in enumerate(band_scan(xs, sign * v, sign * level)):
                 ax.axvspan(xs[0] if lo is None else lo, xs[-1] if hi is None else hi,
                            color="tab:red", alpha=0.15, lw=0, label="unstable" if k == 0 else None)
         if err.any():

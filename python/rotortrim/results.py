@@ -25,6 +25,35 @@ def _jsonable(v: Any):
     return v
 
 
+def _matrices(res) -> dict:
+    return {k: getattr(res, k) for k in ("A", "B", "G", "L") if getattr(res, k) is not None}
+
+
+def save_matrices(res, path) -> None:
+    """Write a result's discrete-model matrices to ``path`` (.npz)."""
+    np.savez(path, **_matrices(res))
+
+
+def discrete_system(res):
+    """python-control's StateSpace of a result's discrete model, sampled every τ."""
+    try:
+        import control  # optional: python-control
+    except ImportError:
+        raise ImportError("discrete_system() needs python-control: pip install control") from None
+    A, B = res.A, res.B
+    n = A.shape[0]
+    dt = res.interval if res.interval else True  # True: discrete, sampling time unspecified
+    return control.ss(A, B, np.eye(n), np.zeros((n, B.shape[1])), dt)
+
+
+def display(quantities: dict, name: str, values):
+    """``values`` of the quantity ``name`` for display: angles in degrees, with the unit."""
+    unit, angle = quantities.get(name, ("", False))
+    if angle:
+        return np.degrees(values), "deg"
+    return values, unit
+
+
 def _first_below(levels: np.ndarray, tol: float) -> int | None:
     """First 1-based index from which ``levels`` stays below ``tol``."""
     above = np.nonzero(levels >= tol)[0]
@@ -66,8 +95,19 @@ class TrimResult:
     G: np.ndarray | None = None
     L: np.ndarray | None = None
     floquet: FloquetResult | None = None
-    periods_simulated: int = 0
+    periods_flown: int = 0  # sampling intervals of the loop (Newton: base runs of its Jacobians)
+    periods_jacobian: int = 0  # further intervals simulated for the trim's Jacobians
+    designs: int = 0  # gain designs (Riccati solutions for G, and L with an observer)
+    seconds: float = 0.0  # wall time of the trim, the Floquet analysis excluded
+    periods_floquet: int = 0  # intervals simulated for the Floquet analysis of the trim
+    quantities: dict = field(default_factory=dict)  # name → (unit, is angle), from the model
+    interval: float | None = None  # the sampling interval τ of the loop
     extra: dict = field(default_factory=dict)
+
+    @property
+    def periods_simulated(self) -> int:
+        """Every sampling interval simulated: flown, for Jacobians, for the Floquet analysis."""
+        return self.periods_flown + self.periods_jacobian + self.periods_floquet
 
     @property
     def error_level(self) -> np.ndarray:
@@ -79,13 +119,21 @@ class TrimResult:
         """The first period from which trim errors and periodicity stay below ``tol``."""
         return _first_below(self.error_level, tol)
 
-    def to_dict(self) -> dict:
+    def to_dict(self, *, matrices: bool = False) -> dict:
+        """The result as JSON-ready values; the discrete model's matrices (A, B, G, L: tens of
+        megabytes for thousands of states) only with ``matrices=True`` (or see
+        :meth:`save_matrices`)."""
         d = {
             "model": self.model,
             "method": self.method,
             "converged": bool(self.converged),
             "iterations": int(self.iterations),
             "periods_simulated": int(self.periods_simulated),
+            "periods_flown": int(self.periods_flown),
+            "periods_jacobian": int(self.periods_jacobian),
+            "periods_floquet": int(self.periods_floquet),
+            "designs": int(self.designs),
+            "seconds": float(self.seconds),
             "tol": self.tol,
             "measure": self.measure,
             "observer": self.observer,
@@ -100,14 +148,25 @@ class TrimResult:
             "control_history": self.control_history,
             "periods_to_1e-3": self.periods_to(1e-3),
             "periods_to_1e-6": self.periods_to(1e-6),
-            "discrete_model": {"A": self.A, "B": self.B, "G": self.G, "L": self.L},
+            "interval": self.interval,
             "floquet": self.floquet.to_dict() if self.floquet is not None else None,
         }
+        if matrices:
+            d["discrete_model"] = _matrices(self)
         d.update(self.extra)
         return _jsonable(d)
 
-    def to_json(self, path=None, **kw) -> str:
-        text = json.dumps(self.to_dict(), indent=kw.pop("indent", 1), **kw)
+    def save_matrices(self, path) -> None:
+        """The discrete model's matrices A, B, G, L (those that exist) as a NumPy ``.npz``."""
+        save_matrices(self, path)
+
+    def discrete_system(self):
+        """The design's discrete model as python-control's ``StateSpace(A, B, I, 0, dt=τ)``
+        (Z measured in full), for its analysis tools; needs python-control."""
+        return discrete_system(self)
+
+    def to_json(self, path=None, *, matrices: bool = False, **kw) -> str:
+        text = json.dumps(self.to_dict(matrices=matrices), indent=kw.pop("indent", 1), **kw)
         if path is not None:
             with open(path, "w") as fh:
                 fh.write(text)
@@ -147,7 +206,8 @@ class StabilizeResult:
     spectral_radius_observer: float | None = None
     x0: np.ndarray | None = None  # the initial disturbance
     interval: float | None = None  # sampling interval τ: the control changes every τ
-    time_unit: str = ""  # of t and τ ("s" for ground-resonance, "rad" of ψ for blade models)
+    time_unit: str = ""  # of t and τ (the model's: "s", or "rad" of the azimuth ψ)
+    quantities: dict = field(default_factory=dict)  # name → (unit, is angle), from the model
     extra: dict = field(default_factory=dict)
 
     #: At most this many time samples go into the JSON (every RK4 step of a long run would make
@@ -163,7 +223,8 @@ class StabilizeResult:
     def periods_to(self, tol: float) -> int | None:
         return _first_below(self.periodicity, tol)
 
-    def to_dict(self) -> dict:
+    def to_dict(self, *, matrices: bool = False) -> dict:
+        """The result as JSON-ready values; the matrices only with ``matrices=True``."""
         d = {
             "model": self.model,
             "converged": bool(self.converged),
@@ -188,13 +249,22 @@ class StabilizeResult:
             "time": self.t[::self._stride()],
             "states": {n: self.x[::self._stride(), i] for i, n in enumerate(self.state_names)},
             "controls": {n: self.u[::self._stride(), i] for i, n in enumerate(self.control_names)},
-            "discrete_model": {"A": self.A, "B": self.B, "G": self.G, "L": self.L},
         }
+        if matrices:
+            d["discrete_model"] = _matrices(self)
         d.update(self.extra)
         return _jsonable(d)
 
-    def to_json(self, path=None, **kw) -> str:
-        text = json.dumps(self.to_dict(), indent=kw.pop("indent", None), **kw)
+    def save_matrices(self, path) -> None:
+        """The matrices Φ, Γ, G, L (those that exist) as a NumPy ``.npz``."""
+        save_matrices(self, path)
+
+    def discrete_system(self):
+        """(Φ, Γ) as python-control's ``StateSpace(Φ, Γ, I, 0, dt=τ)``; needs python-control."""
+        return discrete_system(self)
+
+    def to_json(self, path=None, *, matrices: bool = False, **kw) -> str:
+        text = json.dumps(self.to_dict(matrices=matrices), indent=kw.pop("indent", None), **kw)
         if path is not None:
             with open(path, "w") as fh:
                 fh.write(text)

@@ -29,18 +29,32 @@ and must hold the controls over each period: see docs/black_box.md.
 
 from __future__ import annotations
 
+from abc import ABCMeta
+
 import numpy as np
 
 from ._validate import as_float, positive_int, vector
 from .errors import DimensionError, InputError, ParameterError, SimulationDiverged
 
 
-class Simulator:
+#: The attributes of the protocol (set per instance; :func:`check_simulator` checks them).
+PROTOCOL = ("period", "control_names", "constraint_names", "targets", "output_names", "advance")
+
+
+class Simulator(metaclass=ABCMeta):
     """Base class of simulators (documentation and adapters; see the module docstring).
 
     Subclasses set ``period``, ``control_names``, ``constraint_names``, ``targets`` and
-    ``output_names`` and implement :meth:`advance`; they may add ``save``/``restore``.
+    ``output_names`` and implement :meth:`advance`; they may add ``save``/``restore``. Any class
+    with an ``advance`` method is a Simulator to ``isinstance`` (duck typing, as for
+    ``collections.abc``), subclass or not; its attributes are :func:`check_simulator`'s to check.
     """
+
+    @classmethod
+    def __subclasshook__(cls, other):
+        if cls is Simulator and any(callable(vars(k).get("advance")) for k in other.__mro__):
+            return True
+        return NotImplemented
 
     period: float = 1.0
     control_names: list[str] = []

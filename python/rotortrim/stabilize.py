@@ -6,88 +6,26 @@ from __future__ import annotations
 import numpy as np
 
 from ._validate import positive_float, positive_int, vector
+from .discrete import state_model
 from .errors import InputError, noting
-from .floquet import time_unit
+from .jacobian import check_difference, jacobian_full
 from .model import as_model
-from .observer import Estimator, measurement_matrix
+from .observer import Estimator, check_observer, measurement_matrix
+from .period_map import check_steps, trajectory
 from .results import StabilizeResult
 from .riccati import dlqr, observer_gain
-from .simulate import jacobian_full, trajectory
-
-#: Reference angle of the ``ground-resonance`` defaults: the size of the default roll step and
-#: the angle reference of its Riccati scaling (rad; 1°).
-GR_REFERENCE_ANGLE = float(np.radians(1.0))
-
-
-def _gr_state_scale(model) -> np.ndarray:
-    """``ground-resonance`` state references: θ_ref = 1° for every angle (the lags ξ_k, pitch,
-    roll) and θ_ref·Ω for every rate: the model's motions are at frequencies of the order of Ω
-    (in the blade frame the regressing and advancing lag whirl at |ω − Ω| ≈ 8–10 rad/s, the
-    body modes at 12–19 rad/s, the advancing lag reaches 37 rad/s at Ω = 27 rad/s)."""
-    s = np.full(model.n_states, GR_REFERENCE_ANGLE)
-    s[model.n_states // 2 :] *= model.parameters["Omega"]
-    return s
-
-
-def _gr_control_scale(model) -> np.ndarray:
-    """``ground-resonance`` moment reference: the base roll moment whose impulse over one
-    revolution, M_ref·T, gives the roll inertia (m_y + N m_b) h² the reference rate θ_ref·Ω:
-    M_ref = (m_y + N m_b) h² θ_ref Ω² / 2π (7418 N·m at the defaults)."""
-    p = model.parameters
-    inertia = (p["m_y"] + p["N"] * p["m_b"]) * p["h"] ** 2
-    return np.array([inertia * GR_REFERENCE_ANGLE * p["Omega"] ** 2 / (2 * np.pi)])
-
-
-def _gr_output_scale(model, C, state_scale) -> np.ndarray:
-    """``ground-resonance`` measurement reference for the observer: a tenth of the reference
-    of the measured quantity (pitch and roll known to 0.1° when θ_ref = 1°)."""
-    return 0.1 * _measured_scale(C, state_scale)
-
-
-#: Reference magnitudes that make unit Riccati weights sensible for dimensional models:
-#: Q = diag(1/s_x²), R = diag(1/s_u²) for the controller and, dually, Q_o = diag(s_x²),
-#: R_o = diag(s_y²) for the observer (see :func:`observer_weights`). Each entry maps
-#: ``"state_scale"`` / ``"control_scale"`` to a function of the model returning s_x / s_u, and
-#: optionally ``"output_scale"`` to a function ``(model, C, s_x)`` returning s_y. Models not
-#: listed use 1 for everything (and the observer weights of :func:`observer_weights`' legacy
-#: rule).
-DEFAULT_SCALES: dict[str, dict] = {
-    "ground-resonance": {
-        "state_scale": _gr_state_scale,
-        "control_scale": _gr_control_scale,
-        "output_scale": _gr_output_scale,
-    },
-}
-
-
-def _gr_disturbance(model) -> np.ndarray:
-    x = np.zeros(model.n_states)
-    x[model.state_names.index("roll")] = GR_REFERENCE_ANGLE
-    return x
-
-
-#: The initial disturbance ``stabilize`` starts from when ``x0`` is None, per model: a function
-#: of the model returning x0. ``ground-resonance``: a roll step of 1° (everything else at rest),
-#: the paper's "step input in roll". Models not listed start from zeros.
-DEFAULT_DISTURBANCE: dict[str, object] = {"ground-resonance": _gr_disturbance}
-
-#: Default number of periods of ``stabilize`` per model, controlled and free (``control=False``);
-#: models not listed fly 50. ``ground-resonance``: 150 controlled (the default run settles to
-#: 1e-8 in under 90), 40 free (the unstable multiplier 1.078 grows the roll step about 20-fold).
-DEFAULT_PERIODS: dict[str, dict[str, int]] = {"ground-resonance": {"control": 150, "free": 40}}
 
 
 def initial_state(model, x0=None) -> np.ndarray:
     """The initial state of a stabilization run.
 
-    ``None``: the model's :data:`DEFAULT_DISTURBANCE` (else zeros); a mapping
-    ``{state name: value}``: those states (model units, rad and rad/s), the rest zero; else an
-    array of length n_states.
+    ``None``: the model's ``default_disturbance`` (zeros unless the model declares one); a
+    mapping ``{state name: value}``: those states (model units, rad and rad/s), the rest zero;
+    else an array of length n_states.
     """
     n = model.n_states
     if x0 is None:
-        make = DEFAULT_DISTURBANCE.get(model.name)
-        return np.zeros(n) if make is None else vector(make(model), n, "default x0")
+        return vector(model.default_disturbance, n, "default x0")
     if isinstance(x0, dict):
         x = np.zeros(n)
         for name, value in x0.items():
@@ -111,11 +49,11 @@ def observer_weights(model, C, state_scale, *, Q=None, observer_Q=None, observer
     the duals of the controller's: where the controller weighs deviations by 1/s² (unit weights
     on z/s_x), the observer weighs by s² (the expected size of the estimation error, as the
     process-noise covariance of a Kalman filter): Q_o = diag(s_x²), R_o = diag(s_y²), with
-    s_y the measurement reference — the model's ``"output_scale"`` entry of
-    :data:`DEFAULT_SCALES`, else the reference of the measured combination,
-    √(Σ_j C_ij² s_x,j²). This rule applies when the model has a ``DEFAULT_SCALES`` entry or
-    ``state_scale`` was given (and ``Q`` was not); ``state_scale`` is the argument of
-    :func:`stabilize` (None: the model's default).
+    s_y the measurement reference: the reference of the measured combination,
+    √(Σ_j C_ij² s_x,j²), times the model's ``output_scale_factor`` when it declares one. This
+    rule applies when the model declares ``state_scales`` or ``state_scale`` was given (and
+    ``Q`` was not); ``state_scale`` is the argument of :func:`stabilize` (None: the model's
+    ``state_scales``).
 
     Otherwise (unscaled models, or an explicit controller ``Q``) the legacy rule holds:
     Q_o = Q and R_o = (mean of Q's diagonal on the measured states)·1.
@@ -123,13 +61,11 @@ def observer_weights(model, C, state_scale, *, Q=None, observer_Q=None, observer
     ``observer_Q`` / ``observer_R`` given explicitly override either rule.
     """
     p = C.shape[0]
-    entry = DEFAULT_SCALES.get(model.name, {})
-    scaled = Q is None and (bool(entry) or state_scale is not None)
+    scaled = Q is None and (model.state_scales is not None or state_scale is not None)
     sx = design_weights(model, Q, None, state_scale, None)[2]
     if scaled:
         Qo = np.diag(sx**2)
-        sy = entry["output_scale"](model, C, sx) if "output_scale" in entry else \
-            _measured_scale(C, sx)
+        sy = _measured_scale(C, sx) * (model.output_scale_factor or 1.0)
         Ro = np.diag(np.asarray(sy, dtype=float) ** 2)
     else:
         Qo = np.diag(1.0 / sx**2) if Q is None else Q
@@ -140,11 +76,10 @@ def observer_weights(model, C, state_scale, *, Q=None, observer_Q=None, observer
 def design_weights(model, Q, R, state_scale, control_scale):
     """Q and R in physical units from unit weights on scaled quantities z/s_x, u/s_u."""
     n, m = model.n_states, model.n_controls
-    defaults = DEFAULT_SCALES.get(model.name, {})
-    if state_scale is None and "state_scale" in defaults:
-        state_scale = defaults["state_scale"](model)
-    if control_scale is None and "control_scale" in defaults:
-        control_scale = defaults["control_scale"](model)
+    if state_scale is None:
+        state_scale = model.state_scales
+    if control_scale is None:
+        control_scale = model.control_scales
     sx = np.ones(n) if state_scale is None else np.broadcast_to(
         np.asarray(state_scale, dtype=float), (n,)).copy()
     su = np.ones(m) if control_scale is None else np.broadcast_to(
@@ -159,13 +94,13 @@ def design_weights(model, Q, R, state_scale, control_scale):
 def stabilize(model, *, measure=None, x0=None, periods=None, control=True, controls0=None,
               Q=None, R=None, state_scale=None, control_scale=None, observer="current",
               observer_Q=None, observer_R=None, tol=1e-8, steps_per_period=None,
-              samples_per_period=1, progress=None) -> StabilizeResult:
+              samples_per_period=1, difference="auto", progress=None) -> StabilizeResult:
     """Fly a system with no trim constraints to a periodic solution by discrete feedback.
 
     Once per period the change of state Δx_n = x_n − x_{n−1} (or its estimate from the measured
     outputs Y = C Δx) sets the control change Δu_n = −G Δx_n; the control is held constant over
     the next period. G = dlqr(Φ, Γ, Q, R) with Φ = ∂x(τ)/∂x0 (the monodromy matrix) and
-    Γ = ∂x(τ)/∂u from the finite-difference Jacobian at ``x0``.
+    Γ = ∂x(τ)/∂u from the Jacobian at ``x0`` (Eq. (11) with no constraints).
 
     Parameters
     ----------
@@ -173,31 +108,34 @@ def stabilize(model, *, measure=None, x0=None, periods=None, control=True, contr
     measure : None, "all", list of state names, or (p, n) array
         e.g. ``["pitch", "roll"]``.
     x0 : array (n,) or dict {state name: value}, optional
-        The initial disturbance (default: the model's :data:`DEFAULT_DISTURBANCE`, else zeros;
-        ``ground-resonance``: roll = 1°); a dict sets the named states, the rest zero.
+        The initial disturbance (default: the model's ``default_disturbance``, e.g. a roll step
+        of 1° for ground resonance); a dict sets the named states, the rest zero.
     periods : int, optional
-        Periods to simulate (default: the model's :data:`DEFAULT_PERIODS`, else 50;
-        ``ground-resonance``: 150 controlled, 40 free).
+        Periods to simulate (default: the model's ``default_periods``, controlled or free;
+        50 unless the model declares otherwise).
     control : bool
         False simulates the free response (no feedback).
     Q, R : arrays, optional
         Riccati weights; default from ``state_scale``/``control_scale``:
         Q = diag(1/s_x²), R = diag(1/s_u²) (unit weights on scaled quantities).
     state_scale, control_scale : float or array, optional
-        Reference magnitudes (default: the model's entry in ``DEFAULT_SCALES``, else 1).
+        Reference magnitudes (default: the model's ``state_scales``/``control_scales``, else 1).
     observer : {"current", "paper"}
     observer_Q, observer_R : arrays, optional
         Weights of the observer's dual Riccati problem (n × n, p × p); default from
         :func:`observer_weights`: Q_o = diag(s_x²), R_o = diag(s_y²) for scaled models.
     tol : float
         Periodicity tolerance for ``converged`` (max|Δx| in the last period).
+    difference : {"auto", "exact", "central", "forward"}
+        How the Jacobian is computed (see :func:`rotortrim.jacobian`); "auto": exact when the
+        model provides it.
     """
     model = as_model(model)
     n, m = model.n_states, model.n_controls
     if m == 0:
         raise InputError(f"model '{model.name}' has no controls to stabilize with")
     if periods is None:
-        periods = DEFAULT_PERIODS.get(model.name, {}).get("control" if control else "free", 50)
+        periods = model.default_periods[0 if control else 1]
     periods = positive_int(periods, "periods")
     tol = positive_float(tol, "tol")
     x = initial_state(model, x0)
@@ -205,13 +143,13 @@ def stabilize(model, *, measure=None, x0=None, periods=None, control=True, contr
     u = np.zeros(m) if controls0 is None else vector(controls0, m, "controls0")
     sampling = dict(steps_per_period=steps_per_period, samples_per_period=samples_per_period)
     tau = model.period / samples_per_period
-    if observer not in ("current", "paper"):
-        raise InputError(f"observer must be 'current' or 'paper', not {observer!r}")
+    check_observer(observer)
+    check_difference(difference)
+    check_steps(model, steps_per_period, u)
     Qd, Rd, _, _ = design_weights(model, Q, R, state_scale, control_scale)
     with noting(f"while computing the Jacobian of '{model.name}' at x0"):
-        jr = jacobian_full(model, x, u, **sampling)
-    A = jr.J[:n, :n] + np.eye(n)
-    B = jr.J[:n, n:]
+        jr = jacobian_full(model, x, u, difference=difference, **sampling)
+    A, B = state_model(jr.J, n)  # A = Φ, B = Γ
     G = L = None
     est = None
     rho_open = float(np.max(np.abs(np.linalg.eigvals(A))))
@@ -255,7 +193,8 @@ def stabilize(model, *, measure=None, x0=None, periods=None, control=True, contr
         control_names=model.control_names, parameters=model.parameters, measure=measure_name,
         tol=tol, A=A, B=B, G=G, L=L, spectral_radius_open=rho_open,
         spectral_radius_closed=rho_closed, spectral_radius_observer=rho_obs,
-        x0=x_start, interval=tau, time_unit=time_unit(model.name),
+        x0=x_start, interval=tau, time_unit=model.time_unit, quantities=model.quantities(),
+        extra={"periods_jacobian": jr.periods},
     )
 
 

@@ -49,7 +49,7 @@ Design
 
 from __future__ import annotations
 
-from .bands import band_scan
+from ..bands import band_scan
 from .commands import cmd_plot_sweep, cmd_sweep, print_summary
 from .grid import parse_grid
 from .run import sweep
@@ -57,7 +57,6 @@ from .store import SweepFileLocked, read_sweep
 from .table import SweepResult
 
 #: Deprecated private name of :func:`rotortrim.sweep.bands.band_scan` (plotting used it).
-_band_scan = band_scan
 
 __all__ = ["SweepFileLocked", "SweepResult", "band_scan", "cmd_plot_sweep", "cmd_sweep", "parse_grid",
            "print_summary", "read_sweep", "sweep"]

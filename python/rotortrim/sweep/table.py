@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..bands import band_scan
 from ..errors import InputError, ParameterError
-from .bands import band_scan
 
 #: Columns that hold text, not numbers, in a sweep file.
 TEXT_COLUMNS = {"error", "start"}

@@ -13,8 +13,8 @@ import numpy as np
 from .. import models
 from ..autopilot import trim
 from ..errors import InputError, TrimNotConverged
-from ..floquet import floquet_of_monodromy
-from ..simulate import jacobian_full, set_threads
+from ..floquet import floquet_of_monodromy, shoot_orbit
+from ..jacobian import jacobian_full, periods_per_jacobian, set_threads
 from ..stabilize import stabilize
 
 TASKS = ("trim", "floquet", "stabilize")
@@ -42,11 +42,8 @@ def mode_columns(fl, names: list[str]) -> dict:
 
 
 def _floquet(model, phi, interval):
-    return floquet_of_monodromy(phi, interval, model.state_names, groups=model.state_groups)
-
-
-def _jac_periods(model) -> int:
-    return 2 * (model.n_states + model.n_controls) + 1
+    return floquet_of_monodromy(phi, interval, model.state_names, groups=model.state_groups,
+                                rate_unit=model.rate_unit)
 
 
 def case_trim(model, warm, opts):
@@ -99,7 +96,7 @@ def case_floquet(model, warm, opts):
             return row, None
         theta, x = res.controls, res.x0
         jr = jacobian_full(model, x, theta, **sampling)
-        periods += _jac_periods(model)
+        periods += jr.periods
     else:
         # Newton shooting on x for the periodic orbit at fixed controls; the last Jacobian is
         # the monodromy of the orbit.
@@ -107,21 +104,16 @@ def case_floquet(model, warm, opts):
         x = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float)
         if warm is not None:
             x = warm["x0"]
-        periods = 0
-        for it in range(1, max_iter + 1):
-            jr = jacobian_full(model, x, theta, **sampling)
-            periods += _jac_periods(model)
-            r = jr.F[:n]
-            if np.max(np.abs(r), initial=0.0) < tol * max(1.0, np.max(np.abs(x), initial=0.0)):
-                break
-            x = x - np.linalg.solve(jr.J[:n, :n], r)
-        else:
-            row.update(periods=periods, converged=False, iterations=max_iter,
+        try:
+            x, jr, periods = shoot_orbit(model, theta, x, tol=tol, max_iter=max_iter, **sampling)
+        except TrimNotConverged:
+            row.update(periods=max_iter * periods_per_jacobian(model, "auto"),
+                       converged=False, iterations=max_iter,
                        error=f"TrimNotConverged: no periodic orbit within {max_iter} Newton "
                              "iterations")
             return row, None
-        row["iterations"] = it
-    fl = _floquet(model, jr.J[:n, :n] + np.eye(n), model.period / samples)
+        row["iterations"] = periods // jr.periods
+    fl = _floquet(model, jr.monodromy(n), model.period / samples)
     row.update(mode_columns(fl, groups(model)))
     row.update(periods=periods, converged=True)
     return row, {"controls": np.array(theta, dtype=float), "x0": np.array(x, dtype=float)}
@@ -134,7 +126,7 @@ def case_stabilize(model, warm, opts):
     fl = _floquet(model, res.A, model.period / samples)
     row = mode_columns(fl, groups(model))
     row.update(converged=bool(res.converged), iterations=res.periods,
-               periods=res.periods + _jac_periods(model),
+               periods=res.periods + res.extra["periods_jacobian"],
                closed_loop_radius=res.spectral_radius_closed,
                observer_radius=res.spectral_radius_observer,
                final_periodicity=float(res.periodicity[-1]))

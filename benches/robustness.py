@@ -29,11 +29,11 @@ MU = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
 OMEGA_ZETA = [0.5, 0.7, 0.9, 1.2]
 DPL = [-0.02, 0.04, 0.10]
 
-#: (label, trim options); the scheduled runs at the rate the paper job uses.
+#: (label, trim options), each at its default rate (1 for paper, 0.9 for the others).
 STRATEGIES = [
     ("paper", {"strategy": "paper"}),
-    ("scheduled", {"strategy": "scheduled", "rate": 0.9}),
-    ("secant", {"strategy": "secant", "rate": 0.9}),
+    ("scheduled", {"strategy": "scheduled"}),
+    ("secant", {"strategy": "secant"}),
 ]
 MEASURES = ["all", "trim-errors"]
 TOL = 1e-6

@@ -27,12 +27,17 @@ STRATEGIES = ("paper", "scheduled", "secant")
 #: The trust region of the "scheduled" and "secant" strategies: max|ΔΘ| per period.
 DEFAULT_MAX_STEP = 0.1
 
+#: The prescribed rate (controller and observer) of the "scheduled" and "secant" strategies:
+#: at least 10 % per period; measured on the paper's unstable case 3 and the robustness map
+#: (docs/autopilot.md).
+DEFAULT_RATE = 0.9
+
 
 def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_periods=100,
          tol=1e-6, observer="current", method="autopilot", steps_per_period=None,
          samples_per_period=1, floquet=True, raise_on_failure=False, observer_start="jacobian",
          relinearize: int | None = None, difference: str = "auto", strategy: str = "paper",
-         rate: float = 1.0, observer_rate: float = 1.0, max_step="auto",
+         rate="auto", observer_rate="auto", max_step="auto",
          progress: Progress | None = None) -> TrimResult:
     """Trim ``model``: find controls Θ and a periodic orbit x0 with x(τ) = x0 and g = d.
 
@@ -77,11 +82,12 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
         (rank-one) updates of the Jacobian from the observed steps, and a finite-difference
         re-linearization (counted in ``periods_jacobian``) when the secant model's prediction of
         the period's change of F errs by more than :data:`SECANT_THRESHOLD` of it.
-    rate, observer_rate : float in (0, 1]
-        Prescribed rates of the controller and of the observer (default 1, the paper's
-        unit-weight design): the DARE is solved for (A/α, B/α), which puts every eigenvalue of
-        A − BG inside |z| < α (likewise A − LCA inside |z| < observer_rate); see
-        :mod:`rotortrim.design`.
+    rate, observer_rate : float in (0, 1], or "auto"
+        Prescribed rates of the controller and of the observer: the DARE is solved for
+        (A/α, B/α), which puts every eigenvalue of A − BG inside |z| < α (likewise A − LCA
+        inside |z| < observer_rate); see :mod:`rotortrim.design`. "auto" (default): 1 for
+        "paper" (the paper's unit-weight design, unchanged), :data:`DEFAULT_RATE` for the
+        strategies whose gains follow the orbit.
     max_step : float, None or "auto"
         The trust region: each period's control change is scaled down to max|ΔΘ| ≤ max_step
         (in the controls' units: radians for pitch). "auto" (default): none for "paper" (the
@@ -137,6 +143,10 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
             max_step = None if used == "paper" else DEFAULT_MAX_STEP
         elif max_step is not None:
             max_step = positive_float(max_step, "max_step")
+        auto = 1.0 if used == "paper" else DEFAULT_RATE
+        rate = auto if isinstance(rate, str) and rate == "auto" else rate
+        observer_rate = auto if isinstance(observer_rate, str) and observer_rate == "auto" \
+            else observer_rate
         res = _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer, sampling,
                          jac, progress, observer_start, relinearize, used, rate, observer_rate,
                          max_step)
@@ -177,41 +187,50 @@ class _Flight:
         self.relinearizations = 0
         self.rescues = 0
         self.J = None
-        self._last = None  # (v, F) of the previous period, for the secant update
+        self._F = None  # Ẑ of the last period learnt
+        self._last = None  # (Ẑ_{k−1}, the step [Δx; ΔΘ] after it), for the secant update
 
     def first(self, x, theta):
         """The initial Jacobian; its base run is period 1."""
-        jr = jacobian_full(self.model, x, theta, **self.jac)
+        jr = jacobian_full(self.model, x, theta, **self.jac, period=1)
         self.periods_jacobian += jr.periods - 1
         self.J = jr.J
         return jr.x_end, jr.g
 
-    def fly(self, x, theta):
-        """One period from (x, Θ): (x(τ), g, whether J changed)."""
+    def fly(self, k, x, theta):
+        """Period k from (x, Θ): (x(τ), g, whether J changed)."""
         if self.strategy == "scheduled":
-            jr = jacobian_full(self.model, x, theta, **dict(self.jac, difference="exact"))
+            jr = jacobian_full(self.model, x, theta, **dict(self.jac, difference="exact"),
+                               period=k)
             self.J = jr.J
             return jr.x_end, jr.g, True
-        x_next, g = period_map(self.model, x, theta, **self.sampling)
+        x_next, g = period_map(self.model, x, theta, **self.sampling, period=k)
         return x_next, g, False
 
-    def learn(self, x, theta, F) -> bool:
-        """After the period flown from (x, Θ) with F = [x(τ) − x; g − d]: Broyden's update of J
-        (secant); True if J changed."""
-        v = np.concatenate([x, theta])
+    def learn(self, F, x, theta) -> bool:
+        """After a period: Broyden's update of J (secant) from F = Ẑ_k, the period's (estimated)
+        Z = [Δx; e], and the step that led to it, [Ẑ_{k−1}[:n]; ΔΘ_{k−1}] (x_k − x_{k−1} is the
+        previous period's Δx). Only what the loop measures or estimates is used, so that an
+        observer's run learns from its estimates. True if J changed."""
         changed = False
         if self.strategy == "secant" and self._last is not None:
-            s, y = v - self._last[0], F - self._last[1]
-            ss = float(s @ s)
+            F_prev, step = self._last
+            y = F - F_prev
+            ss = float(step @ step)
             if ss > 0:
-                r = y - self.J @ s
+                r = y - self.J @ step
                 if np.linalg.norm(r) > SECANT_THRESHOLD * max(np.linalg.norm(y), 1e-300):
                     self.relinearize_at(x, theta)
                 else:
-                    self.J = self.J + np.outer(r, s) / ss
+                    self.J = self.J + np.outer(r, step) / ss
                 changed = True
-        self._last = (v, F)
+        self._F = F
         return changed
+
+    def stepped(self, dtheta) -> None:
+        """Record the control change applied after the period whose Ẑ was last learnt."""
+        if self.strategy == "secant":
+            self._last = (self._F, np.concatenate([self._F[: self.model.n_states], dtheta]))
 
     def relinearize_at(self, x, theta):
         with noting(f"while re-linearizing '{self.model.name}'"):
@@ -259,7 +278,7 @@ def _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer_kind, 
         if k > 1:
             try:
                 with noting(f"in period {k} of the trim of '{model.name}' (controls {theta})"):
-                    x_next, g, changed = flight.fly(x, theta)
+                    x_next, g, changed = flight.fly(k, x, theta)
             except SimulationDiverged as exc:
                 # keep what was computed: the history up to the period that diverged
                 exc.result = _result(model, converged, k - 1, history, x, errors, periodicity,
@@ -278,8 +297,6 @@ def _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer_kind, 
         if level < tol:
             converged = True
             break
-        if flight.learn(x, theta, np.concatenate([dx, e])) or changed:
-            design.update(flight.J)  # from the Jacobian of the period just flown
         z = np.concatenate([dx, e])
         if est is None:
             zhat = z
@@ -287,10 +304,13 @@ def _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer_kind, 
             zhat = est.start(z)
         else:
             zhat = est.update(C @ z, dtheta)
+        if flight.learn(zhat, x, theta) or changed:
+            design.update(flight.J)  # from the Jacobian of the period just flown
         dtheta = -design.G @ zhat
         if max_step is not None and np.max(np.abs(dtheta)) > max_step:
             dtheta *= max_step / np.max(np.abs(dtheta))  # the trust region: |ΔΘ|∞ ≤ max_step
             steps_clipped += 1
+        flight.stepped(dtheta)
         theta = theta + dtheta
         x = x_next
         grew = grew + 1 if k > 3 and level > _level(errors[-2], periodicity[-2]) else 0

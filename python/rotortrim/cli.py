@@ -198,7 +198,9 @@ def cmd_trim(args):
         with _Progress(args.quiet, f"trim {model.name}") as prog:
             res = trim(model, measure=args.measure, method=args.method,
                        max_periods=args.max_periods, tol=args.tol, observer=args.observer,
-                       steps_per_period=args.steps, strategy=args.strategy, rate=args.rate,
+                       steps_per_period=args.steps, strategy=args.strategy,
+                       rate="auto" if args.rate is None else args.rate,
+                       observer_rate="auto" if args.rate is None else args.rate,
                        progress=prog)
             prog.finish(res.converged)
     except SimulationDiverged as exc:
@@ -263,7 +265,7 @@ def _model_floquet_report(model, fl, samples):
     return format_floquet_report(rep), {"ground_resonance": {**rep, "modes": modes}}
 
 
-def _parse_x0(items: list[str]):
+def _parse_x0(items: list[str], option: str = "--x0"):
     """``--x0 name=value`` items → {state: value}; a value may end in ``deg`` (converted to rad,
     for angles and rates alike, e.g. ``roll=2deg``, ``roll_dot=10deg``)."""
     if not items:
@@ -271,13 +273,13 @@ def _parse_x0(items: list[str]):
     x0: dict[str, float] = {}
     for item in items:
         if "=" not in item:
-            raise CliError(f"--x0 expects name=value, got {item!r}")
+            raise CliError(f"{option} expects name=value, got {item!r}")
         name, value = (v.strip() for v in item.split("=", 1))
         deg = value.lower().endswith("deg")
         try:
             v = float(value[:-3] if deg else value)
         except ValueError:
-            raise CliError(f"--x0 {name}: {value!r} is not a number") from None
+            raise CliError(f"{option} {name}: {value!r} is not a number") from None
         x0[name] = float(np.radians(v)) if deg else v
     return x0
 
@@ -302,7 +304,7 @@ def cmd_stabilize(args):
         with _Progress(args.quiet, f"stabilize {model.name}") as prog:
             res = stabilize(model, measure=measure, x0=x0, periods=args.periods,
                             control=not args.no_control, steps_per_period=args.steps,
-                            progress=prog)
+                            hold=_parse_x0(args.hold, "--hold"), progress=prog)
     except SimulationDiverged as exc:
         return _diverged(exc, args)
     state = "controlled" if res.control else "no control"
@@ -322,6 +324,11 @@ def cmd_stabilize(args):
             dv, u = display(res.quantities, name, v)
             finals.append(f"{name} = {dv:+.6g} {u}" if u else f"{name} = {v:+.6g}")
         print("  final control (held over each period): " + ", ".join(finals))
+        for (name, target), err in zip(res.extra.get("hold", {}).items(),
+                                       (res.extra["hold_errors"][-1] if "hold" in res.extra
+                                        else [])):
+            dv, u = display(res.quantities, name, target + err)
+            print(f"  held: mean {name} over the last period = {dv:+.6g} {u}".rstrip())
     else:
         print(f"  |dx| per period grew x{res.periodicity[-1] / res.periodicity[0]:.3g} "
               f"({res.periodicity[0]:.3e} -> {res.periodicity[-1]:.3e})"
@@ -381,9 +388,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="how the gains follow the orbit: one design at the initial guess "
                    "(paper), re-designed every period from the exact Jacobian of the period "
                    "flown (scheduled), or by Broyden updates (secant); see docs/autopilot.md")
-    t.add_argument("--rate", type=float, default=1.0,
-                   help="prescribed rate α in (0, 1]: every closed-loop eigenvalue inside |z| < α "
-                   "(1: the paper's unit-weight design)")
+    t.add_argument("--rate", type=float, default=None,
+                   help="prescribed rate α in (0, 1] of the controller and the observer: every "
+                   "closed-loop eigenvalue inside |z| < α (default: 1, the paper's unit-weight "
+                   "design, for --strategy paper; 0.9 for the others)")
     t.add_argument("--max-periods", type=int, default=100,
                    help="bound on the periods flown (Newton: iterations)")
     t.add_argument("--tol", type=float, default=1e-6,
@@ -404,6 +412,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--periods", type=int, default=None,
                    help="periods to fly (default: the model's own, controlled or free; 50 unless "
                    "the model declares otherwise)")
+    s.add_argument("--hold", action="append", default=[], metavar="NAME=VALUE",
+                   help="stabilize to a chosen equilibrium: hold the period mean of a state at a "
+                   "value (repeatable; 'deg' suffix for degrees, e.g. roll=0)")
     s.add_argument("--x0", action="append", default=[], metavar="NAME=VALUE",
                    help="initial disturbance, repeatable (model units; 'deg' suffix for degrees, "
                    "e.g. roll=2deg); states not named start at zero (default: the model's own "

@@ -79,7 +79,7 @@ class JacobianResult:
 
 def jacobian_full(model, x0, controls, *, steps_per_period=None, samples_per_period=1,
                   difference="auto", rel_step=None, parallel=True,
-                  threads=None) -> JacobianResult:
+                  threads=None, period: int = 0) -> JacobianResult:
     """:func:`jacobian` with the map's value at the base point and the cost of the call."""
     model = as_model(model)
     steps, samples = sampling(steps_per_period, samples_per_period)
@@ -89,7 +89,8 @@ def jacobian_full(model, x0, controls, *, steps_per_period=None, samples_per_per
     rel_step = None if rel_step is None else positive_float(rel_step, "rel_step")
     threads = _THREADS if threads is None else positive_int(threads, "threads")
     J, F, x1, g = _core.jacobian(model._core, x0, th, steps, samples, difference == "central",
-                                 rel_step, not parallel, threads, difference == "exact")
+                                 rel_step, not parallel, threads, difference == "exact",
+                                 int(period))
     return JacobianResult(J, F, x1, g, difference, periods_per_jacobian(model, difference))
 
 
@@ -115,6 +116,8 @@ def jacobian(model, x0, controls, **kwargs) -> np.ndarray:
         False integrates the columns serially.
     threads : int, optional
         Thread count (default: :func:`set_threads` or all cores).
+    period : int
+        The caller's period number, named in the message of a divergence (0: none).
 
     Returns
     -------

@@ -133,6 +133,13 @@ class Model:
                 return units[i], bool(angles[i])
         raise InputError(f"model '{self.name}' has no quantity {name!r}")
 
+    def with_hold(self, hold: dict) -> Model:
+        """This model with the period means of the named states held at the given values: the
+        means become its trim constraints (``mean_<state>``, targets the values), its own
+        constraints replaced; used by ``stabilize(..., hold=...)``."""
+        values = [(str(k), float(vector(v, 1, f"hold[{k!r}]")[0])) for k, v in hold.items()]
+        return Model(_core.with_hold(self._core, values), keepalive=self._keepalive)
+
     def quantities(self) -> dict[str, tuple[str, bool]]:
         """Every state, control and constraint name → (unit, is_angle)."""
         out = {}

@@ -40,8 +40,8 @@ class Case:
 RELIN = {"relinearize": 5}
 
 #: Case 3 with the gains following the orbit: each period's exact Jacobian re-designs G (and L)
-#: for a prescribed rate of 0.9 per period (not in the paper; docs/autopilot.md).
-SCHEDULED = {"strategy": "scheduled", "rate": 0.9}
+#: for the strategy's default rate of 0.9 per period (not in the paper; docs/autopilot.md).
+SCHEDULED = {"strategy": "scheduled"}
 
 CASES = [
     Case("case1", "baseline, all states measured", {}, "all"),
@@ -51,9 +51,9 @@ CASES = [
     Case("case3-relin", "unstable, trim errors only, re-linearized every 5", UNSTABLE,
          "trim-errors", RELIN),
     Case("case3-all-relin", "unstable, all states, re-linearized every 5", UNSTABLE, "all", RELIN),
-    Case("case3-scheduled", "unstable, trim errors only, scheduled gains (rate 0.9)", UNSTABLE,
+    Case("case3-scheduled", "unstable, trim errors only, scheduled gains", UNSTABLE,
          "trim-errors", SCHEDULED),
-    Case("case3-all-scheduled", "unstable, all states, scheduled gains (rate 0.9)", UNSTABLE,
+    Case("case3-all-scheduled", "unstable, all states, scheduled gains", UNSTABLE,
          "all", SCHEDULED),
 ]
 

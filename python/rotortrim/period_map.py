@@ -63,8 +63,10 @@ def interval(model: Model, samples_per_period: int = 1) -> float:
     return model.period / samples_per_period
 
 
-def period_map(model, x0, controls, *, steps_per_period=None, samples_per_period=1):
-    """Integrate one sampling interval with RK4.
+def period_map(model, x0, controls, *, steps_per_period=None, samples_per_period=1,
+               period: int = 0):
+    """Integrate one sampling interval with RK4. ``period`` (the caller's period number, 0 for
+    none) is named in the message of a :class:`SimulationDiverged` raised in the interval.
 
     Returns
     -------
@@ -77,7 +79,7 @@ def period_map(model, x0, controls, *, steps_per_period=None, samples_per_period
     steps, samples = sampling(steps_per_period, samples_per_period)
     x0 = vector(x0, model.n_states, "x0")
     th = vector(controls, model.n_controls, "controls")
-    return _core.period_map(model._core, x0, th, steps, samples)
+    return _core.period_map(model._core, x0, th, steps, samples, int(period))
 
 
 @dataclass
@@ -88,10 +90,11 @@ class Trajectory:
     g: np.ndarray
 
 
-def trajectory(model, x0, controls, *, steps_per_period=None, samples_per_period=1) -> Trajectory:
+def trajectory(model, x0, controls, *, steps_per_period=None, samples_per_period=1,
+               period: int = 0) -> Trajectory:
     """:func:`period_map` with the state after every RK4 step."""
     model = as_model(model)
     steps, samples = sampling(steps_per_period, samples_per_period)
     x0 = vector(x0, model.n_states, "x0")
     th = vector(controls, model.n_controls, "controls")
-    return Trajectory(*_core.trajectory(model._core, x0, th, steps, samples))
+    return Trajectory(*_core.trajectory(model._core, x0, th, steps, samples, int(period)))

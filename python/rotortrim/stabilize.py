@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from ._validate import positive_float, positive_int, vector
-from .discrete import state_model
-from .errors import InputError, noting
+from .discrete import discrete_model, state_model
+from .errors import InputError, SimulationDiverged, noting
 from .jacobian import check_difference, jacobian_full
 from .model import as_model
 from .observer import Estimator, check_observer, measurement_matrix
@@ -94,7 +94,8 @@ def design_weights(model, Q, R, state_scale, control_scale):
 def stabilize(model, *, measure=None, x0=None, periods=None, control=True, controls0=None,
               Q=None, R=None, state_scale=None, control_scale=None, observer="current",
               observer_Q=None, observer_R=None, tol=1e-8, steps_per_period=None,
-              samples_per_period=1, difference="auto", progress=None) -> StabilizeResult:
+              samples_per_period=1, difference="auto", hold=None,
+              progress=None) -> StabilizeResult:
     """Fly a system with no trim constraints to a periodic solution by discrete feedback.
 
     Once per period the change of state Δx_n = x_n − x_{n−1} (or its estimate from the measured
@@ -129,6 +130,13 @@ def stabilize(model, *, measure=None, x0=None, periods=None, control=True, contr
     difference : {"auto", "exact", "central", "forward"}
         How the Jacobian is computed (see :func:`rotortrim.jacobian`); "auto": exact when the
         model provides it.
+    hold : dict {state name: value}, optional
+        Stabilize to a chosen equilibrium: the mean of each named state over a period is held
+        at its value. The means become trim constraints e = mean − value whose integral enters
+        Z = [Δx; e] as in the paper's Eq. (11), so the loop brings, e.g., the ground-resonance
+        body back upright (``hold={"roll": 0.0}``) instead of settling where Δx = 0 happens to
+        be reached. The means are taken as measured (they come from the held quantities over the
+        period). Default None: the paper's Z = Δx.
     """
     model = as_model(model)
     n, m = model.n_states, model.n_controls
@@ -146,31 +154,64 @@ def stabilize(model, *, measure=None, x0=None, periods=None, control=True, contr
     check_observer(observer)
     check_difference(difference)
     check_steps(model, steps_per_period, u)
-    Qd, Rd, _, _ = design_weights(model, Q, R, state_scale, control_scale)
+    flown, held = model, None
+    if hold:
+        if not isinstance(hold, dict):
+            raise InputError(f"hold must be a dict {{state name: value}}; found {hold!r}")
+        flown = held = model.with_hold(hold)
+    c = flown.n_constraints if held is not None else 0
     with noting(f"while computing the Jacobian of '{model.name}' at x0"):
-        jr = jacobian_full(model, x, u, difference=difference, **sampling)
-    A, B = state_model(jr.J, n)  # A = Φ, B = Γ
+        jr = jacobian_full(flown, x, u, difference=difference, **sampling)
+    # A = Φ, B = Γ; with holds, Eq. (11): Z = [Δx; e], e the held means' errors, integrated
+    A, B = discrete_model(jr.J, n) if held is not None else state_model(jr.J, n)
     G = L = None
     est = None
-    rho_open = float(np.max(np.abs(np.linalg.eigvals(A))))
+    rho_open = float(np.max(np.abs(np.linalg.eigvals(A[:n, :n]))))
     rho_closed = rho_obs = None
     C, measure_name = measurement_matrix(measure, model.state_names, n)
     if control:
+        Qd, Rd, Qo, Ro, C = _weights(model, held, C, Q, R, state_scale, control_scale,
+                                     observer_Q, observer_R)
         lqr = dlqr(A, B, Qd, Rd)
         G = lqr.G
         rho_closed = float(np.max(np.abs(lqr.closed_loop_eigenvalues)))
         if C is not None:
-            Qo, Ro = observer_weights(model, C, state_scale, Q=Q, observer_Q=observer_Q,
-                                      observer_R=observer_R)
             ob = observer_gain(A, C, Qo, Ro)
             L = ob.L
             rho_obs = float(np.max(np.abs(ob.error_eigenvalues)))
             est = Estimator(A, B, C, L, observer)
-    ts, xs, us, per, hist = [], [], [], [], []
+    ts, xs, us, per, hist, errs = [], [], [], [], [], []
+    d = flown.targets
     du = np.zeros(m)
+
+    def result(k: int) -> StabilizeResult:
+        periodicity = np.array(per)
+        extra = {"periods_jacobian": jr.periods}
+        if held is not None:
+            extra["hold"] = dict(hold)
+            extra["hold_errors"] = np.array(errs)
+        settled = bool(periodicity.size and periodicity[-1] < tol) and \
+            (not errs or bool(np.max(np.abs(errs[-1])) < tol))
+        return StabilizeResult(
+            model=model.name, converged=settled, periods=k, control=control,
+            periodicity=periodicity, control_history=np.array(hist).reshape(-1, m),
+            t=np.concatenate(ts) if ts else np.zeros(0),
+            x=np.vstack(xs) if xs else np.zeros((0, n)),
+            u=np.vstack(us) if us else np.zeros((0, m)), state_names=model.state_names,
+            control_names=model.control_names, parameters=model.parameters,
+            measure=measure_name, tol=tol, A=A, B=B, G=G, L=L, spectral_radius_open=rho_open,
+            spectral_radius_closed=rho_closed, spectral_radius_observer=rho_obs, x0=x_start,
+            interval=tau, time_unit=model.time_unit, quantities=model.quantities(),
+            extra=extra)
+
     for k in range(periods):
-        with noting(f"in period {k + 1} of the stabilization of '{model.name}'"):
-            tr = trajectory(model, x, u, **sampling)
+        try:
+            with noting(f"in period {k + 1} of the stabilization of '{model.name}'"):
+                tr = trajectory(flown, x, u, **sampling, period=k + 1)
+        except SimulationDiverged as exc:
+            exc.result = result(k)  # the history up to the period that diverged
+            exc.result.extra["diverged_in_period"] = k + 1
+            raise
         start = 0 if k == 0 else 1
         ts.append(tr.t[start:] + k * tau)
         xs.append(tr.x[start:])
@@ -180,22 +221,47 @@ def stabilize(model, *, measure=None, x0=None, periods=None, control=True, contr
         hist.append(u.copy())
         if progress is not None:
             progress(k + 1, periods, per[-1])
+        z = dx
+        if held is not None:
+            errs.append(tr.g - d)
+            z = np.concatenate([dx, errs[-1]])
         if control:
-            zhat = dx if est is None else est.update(C @ dx, du)
+            zhat = z if est is None else est.update(C @ z, du)
             du = -G @ zhat
             u = u + du
         x = tr.x_end
-    periodicity = np.array(per)
-    return StabilizeResult(
-        model=model.name, converged=bool(periodicity[-1] < tol), periods=periods, control=control,
-        periodicity=periodicity, control_history=np.array(hist), t=np.concatenate(ts),
-        x=np.vstack(xs), u=np.vstack(us), state_names=model.state_names,
-        control_names=model.control_names, parameters=model.parameters, measure=measure_name,
-        tol=tol, A=A, B=B, G=G, L=L, spectral_radius_open=rho_open,
-        spectral_radius_closed=rho_closed, spectral_radius_observer=rho_obs,
-        x0=x_start, interval=tau, time_unit=model.time_unit, quantities=model.quantities(),
-        extra={"periods_jacobian": jr.periods},
-    )
+    return result(periods)
+
+
+def _weights(model, held, C, Q, R, state_scale, control_scale, observer_Q, observer_R):
+    """The controller's (Q, R) and the observer's (Q_o, R_o) and C, for Z = Δx or, with holds,
+    Z = [Δx; e]: each held mean weighted like its state (the same reference s_x,i), and measured
+    (C gains an identity block for the means)."""
+    Qd, Rd, sx, _ = design_weights(model, Q if held is None else None, R, state_scale,
+                                   control_scale)
+    if held is None:
+        Qo = Ro = None
+        if C is not None:
+            Qo, Ro = observer_weights(model, C, state_scale, Q=Q, observer_Q=observer_Q,
+                                      observer_R=observer_R)
+        return Qd, Rd, Qo, Ro, C
+    index = [model.state_names.index(name[len("mean_"):]) for name in held.constraint_names]
+    c = len(index)
+    sz = np.concatenate([sx, sx[index]])
+    Qd = np.diag(1.0 / sz**2) if Q is None else Q
+    Qo = Ro = None
+    if C is not None:
+        p = C.shape[0]
+        C = np.block([[C, np.zeros((p, c))], [np.zeros((c, model.n_states)), np.eye(c)]])
+        scaled = Q is None and (model.state_scales is not None or state_scale is not None)
+        if scaled:
+            sy = _measured_scale(C, sz) * (model.output_scale_factor or 1.0)
+            Qo, Ro = np.diag(sz**2), np.diag(sy**2)
+        else:
+            Qo, Ro = Qd, np.eye(C.shape[0]) * _output_weight(C, Qd)
+        Qo = Qo if observer_Q is None else observer_Q
+        Ro = Ro if observer_R is None else observer_R
+    return Qd, Rd, Qo, Ro, C
 
 
 def _output_weight(C, Q):

@@ -25,6 +25,7 @@ pub mod discrete;
 pub mod error;
 pub mod dual;
 pub mod floquet;
+pub mod hold;
 pub mod identify;
 pub mod integrate;
 pub mod jacobian;

@@ -36,6 +36,13 @@ fn builtin_model(name: &str, params: Vec<(String, f64)>, constraints: &str) -> P
     Ok(PyModel::new(Arc::from(m)))
 }
 
+/// `model` with the period means of the named states held at the given values (trim constraints).
+#[pyfunction]
+fn with_hold(model: PyRef<'_, PyModel>, held: Vec<(String, f64)>) -> PyResult<PyModel> {
+    let h = rotor_core::hold::Held::new(model.inner.clone(), &held).map_err(to_pyerr)?;
+    Ok(PyModel::new(Arc::new(h)))
+}
+
 /// The built-in models: [(name, doc, constraint sets, [(param, default|None, min, max, doc)])].
 #[pyfunction]
 #[allow(clippy::type_complexity)]
@@ -221,6 +228,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyModel>()?;
     m.add_function(wrap_pyfunction!(builtin_model, m)?)?;
     m.add_function(wrap_pyfunction!(catalogue, m)?)?;
+    m.add_function(wrap_pyfunction!(with_hold, m)?)?;
     m.add_function(wrap_pyfunction!(period_map, m)?)?;
     m.add_function(wrap_pyfunction!(trajectory, m)?)?;
     m.add_function(wrap_pyfunction!(jacobian, m)?)?;

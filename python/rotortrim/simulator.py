@@ -36,7 +36,6 @@ import numpy as np
 from ._validate import as_float, positive_int, vector
 from .errors import DimensionError, InputError, ParameterError, SimulationDiverged
 
-
 #: The attributes of the protocol (set per instance; :func:`check_simulator` checks them).
 PROTOCOL = ("period", "control_names", "constraint_names", "targets", "output_names", "advance")
 

@@ -159,7 +159,6 @@ def stabilize(model, *, measure=None, x0=None, periods=None, control=True, contr
         if not isinstance(hold, dict):
             raise InputError(f"hold must be a dict {{state name: value}}; found {hold!r}")
         flown = held = model.with_hold(hold)
-    c = flown.n_constraints if held is not None else 0
     with noting(f"while computing the Jacobian of '{model.name}' at x0"):
         jr = jacobian_full(flown, x, u, difference=difference, **sampling)
     # A = Φ, B = Γ; with holds, Eq. (11): Z = [Δx; e], e the held means' errors, integrated

@@ -97,12 +97,19 @@ def weight(value, n: int, what: str, *, definite: bool) -> np.ndarray:
     return arr
 
 
+#: The largest count (steps, periods, threads, …) rotortrim takes: the core counts in 64 bits,
+#: and more than 2³¹ steps or periods would run for days.
+MAX_COUNT = 2**31 - 1
+
+
 def positive_int(value, what: str, *, minimum: int = 1) -> int:
-    """An integer ≥ ``minimum``."""
+    """An integer with ``minimum`` ≤ value ≤ :data:`MAX_COUNT`."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise InputError(f"{what} must be an integer; found {value!r}")
     if value < minimum:
         raise InputError(f"{what} must be at least {minimum}; found {value}")
+    if value > MAX_COUNT:
+        raise InputError(f"{what} = {value} is too large (at most {MAX_COUNT})")
     return int(value)
 
 

@@ -18,6 +18,7 @@ from importlib.metadata import version
 import numpy as np
 
 from . import models as _models
+from ._validate import positive_int
 from .autopilot import STRATEGIES, trim
 from .errors import (
     EXIT_BAD_INPUT,
@@ -34,6 +35,7 @@ from .floquet import floquet
 from .mbc import DEFAULTS as MBC_PARAMETERS
 from .mbc import floquet_report, format_floquet_report
 from .paper import run_paper
+from .period_map import period_map
 from .results import display
 from .stabilize import stabilize
 from .sweep import cmd_plot_sweep, cmd_sweep
@@ -72,6 +74,30 @@ def _model(args):
     if getattr(args, "constraints", None):
         kw["constraints"] = args.constraints
     return _models.get(args.model, **kw, **params)
+
+
+#: A run estimated to take longer than this (seconds) says so before it starts.
+ANNOUNCE_SECONDS = 30.0
+
+
+def _announce_cost(model, steps, periods: int, jacobians: int = 1) -> None:
+    """Print the estimated cost of a long run on stderr before it starts: one period at the
+    model's default steps is timed now and scaled to ``steps`` × ``periods`` (+ the Jacobians,
+    n + m tangent or difference columns each)."""
+    import time
+
+    default = model.default_steps_per_period
+    steps = default if steps is None else steps
+    t0 = time.perf_counter()
+    period_map(model, np.zeros(model.n_states), np.zeros(model.n_controls))
+    per_step = (time.perf_counter() - t0) / default
+    columns = model.n_states + model.n_controls
+    estimate = per_step * steps * (periods + jacobians * (2 * columns + 1))
+    if estimate > ANNOUNCE_SECONDS:
+        print(f"rotortrim: this run may take about {estimate:,.0f} s ({periods} periods of "
+              f"{steps} RK4 steps, {model.n_states} states; one period timed at the model's "
+              f"{default} steps took {per_step * default * 1e3:.3g} ms); Ctrl-C stops it",
+              file=sys.stderr)
 
 
 class _Progress:
@@ -194,6 +220,8 @@ def cmd_models(args):
 def cmd_trim(args):
     model = _model(args)
     _prepare(args.json), _prepare(args.plot)
+    _announce_cost(model, positive_int(args.steps, "--steps") if args.steps else None,
+                   positive_int(args.max_periods, "--max-periods"))
     try:
         with _Progress(args.quiet, f"trim {model.name}") as prog:
             res = trim(model, measure=args.measure, method=args.method,
@@ -300,6 +328,9 @@ def cmd_stabilize(args):
     measure = args.measure
     x0 = _parse_x0(args.x0)
     _prepare(args.json), _prepare(args.plot)
+    _announce_cost(model, positive_int(args.steps, "--steps") if args.steps else None,
+                   positive_int(args.periods, "--periods") if args.periods else
+                   max(model.default_periods))
     try:
         with _Progress(args.quiet, f"stabilize {model.name}") as prog:
             res = stabilize(model, measure=measure, x0=x0, periods=args.periods,

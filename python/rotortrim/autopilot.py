@@ -90,11 +90,11 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
         strategies whose gains follow the orbit.
     max_step : float, None or "auto"
         The trust region: each period's control change is scaled down to max|ΔΘ| ≤ max_step
-        (in the controls' units: radians for pitch). (A radius that shrinks when the error
-        grows was tried and measured worse on the robustness map: docs/autopilot.md.) "auto" (default): none for "paper" (the
-        paper's loop), 0.1 for "scheduled" and "secant". Those two strategies also re-design
-        from a fresh Jacobian when the error has grown for :data:`GROWTH_PERIODS` periods in a
-        row.
+        (in the controls' units: radians for pitch); a radius that shrinks when the error
+        grows was tried and measured worse on the robustness map (docs/autopilot.md). "auto"
+        (default): none for "paper" (the paper's loop), 0.1 for "scheduled" and "secant".
+        Those two strategies also re-design from a fresh Jacobian when the error has grown
+        for :data:`GROWTH_PERIODS` periods in a row.
     method : {"autopilot", "newton"}
         "newton" is Newton periodic shooting on the same map and Jacobian (a cross-check).
     steps_per_period, samples_per_period : int, optional

@@ -39,11 +39,46 @@ def test_case3_has_a_lag_pair_outside_the_unit_circle():
     assert abs(outside[0][0].imag) > 0 and np.isclose(outside[0][0], np.conj(outside[1][0]))
 
 
+#: The packages of the optional extras (test, dask, numba, parquet, fmu, bench): the main job
+#: must run without them, after the README's bare ``pip install .``.
+EXTRAS_ONLY = ["scipy", "control", "sympy", "hypothesis", "dask", "distributed", "numba",
+               "threadpoolctl", "pyarrow", "fmpy", "slycot", "pytest", "ruff"]
+
+BLOCKER = """
+import importlib.abc, sys
+BLOCKED = set({blocked!r})
+class Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in BLOCKED:
+            raise ImportError(f"{{name}} is not installed (blocked: not a main dependency)")
+        return None
+sys.meta_path.insert(0, Block())
+"""
+
+
 def test_paper_job_writes_figures_and_table(tmp_path):
-    p = subprocess.run([sys.executable, "-m", "rotortrim.cli", "paper", "--out", str(tmp_path)],
-                       capture_output=True, text=True, timeout=900,
-                       env={**os.environ, "MPLBACKEND": "Agg"})
+    """The main job with the main dependencies only (every optional extra blocked), as after
+    the README's ``pip install .``; the scheduled case-3 runs beside the paper's."""
+    from pathlib import Path
+
+    import tomllib
+
+    project = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())["project"]
+    main = {d.split(">")[0].split("=")[0].split("[")[0].strip() for d in project["dependencies"]}
+    assert "matplotlib" in main and not main & set(EXTRAS_ONLY)  # the job makes figures
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "sitecustomize.py").write_text(BLOCKER.format(blocked=EXTRAS_ONLY))
+    out = tmp_path / "out"
+    env = {**os.environ, "MPLBACKEND": "Agg",
+           "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
+    probe = subprocess.run([sys.executable, "-c", "import scipy"], env=env, capture_output=True,
+                           text=True)
+    assert probe.returncode != 0 and "blocked" in probe.stderr  # the blocker works
+    p = subprocess.run([sys.executable, "-m", "rotortrim.cli", "paper", "--out", str(out)],
+                       capture_output=True, text=True, timeout=900, env=env)
     assert p.returncode == 0, p.stderr
+    tmp_path = out
     for name in ("fig1_case1.png", "fig1b_case2_vs_case1.png", "fig2_case3.png",
                  "fig3_ground_resonance_controlled.png", "fig4_ground_resonance_free.png",
                  "case1.json", "case3.json", "summary.json"):
@@ -53,3 +88,7 @@ def test_paper_job_writes_figures_and_table(tmp_path):
     assert rows["case1"]["converged"] and rows["case2"]["converged"]
     assert rows["case3"]["max_lag_multiplier"] > 1
     assert "case1" in p.stdout and "to 1e-3" in p.stdout
+    for key, bound in (("case3-all-scheduled", 45), ("case3-scheduled", 60)):
+        assert rows[key]["converged"] and rows[key]["periods_to_1e-6"] <= bound
+        assert rows[key]["periods_jacobian"] == 0 and rows[key]["designs"] > 1
+        assert key in p.stdout

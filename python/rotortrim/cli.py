@@ -2,7 +2,7 @@
 
 Trims a model with the paper's discrete auto-pilot (or Newton shooting), stabilizes one with no
 trim constraints, gives the Floquet multipliers of its periodic orbit, sweeps its parameters,
-and reproduces the paper's cases. A thin layer over the Python API (``import rotortrim``).
+and reproduces the paper's cases. A thin layer over the Python API (import rotortrim).
 
 Progress goes to stderr on a terminal only; results go to stdout.
 """

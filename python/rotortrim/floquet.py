@@ -8,7 +8,7 @@ import numpy as np
 
 from . import _core
 from ._validate import any_matrix, matrix, positive_float, vector
-from .errors import InputError, LinearAlgebraError, TrimNotConverged
+from .errors import InputError, TrimNotConverged
 from .jacobian import jacobian_full
 from .model import as_model
 from .period_map import check_steps
@@ -154,7 +154,7 @@ def shoot_orbit(model, controls, x0=None, *, tol=1e-11, max_iter=30, **sampling)
         try:
             x = x - np.linalg.solve(jr.J[:n, :n], r)
         except np.linalg.LinAlgError:
-            raise LinearAlgebraError(
+            raise TrimNotConverged(
                 f"model '{model.name}' has no isolated periodic orbit at these controls: "
                 f"Φ − I is singular (a Floquet multiplier equals 1), so x(τ) = x0 does not fix "
                 f"x0") from None

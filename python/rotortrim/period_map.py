@@ -50,10 +50,11 @@ def check_steps(model: Model, steps_per_period, controls=None) -> None:
     h = model.period / steps
     if h * rho > RK4_LIMIT:
         need = int(np.ceil(model.period * rho))
+        cycles = rho * model.period / (2 * np.pi)
         raise InputError(
             f"steps_per_period={steps} is too coarse for '{model.name}': its fastest mode "
-            f"(|λ| = {rho:.4g} per unit time, {rho * model.period / (2 * np.pi):.3g} per period) "
-            f"gives h·|λ| = {h * rho:.3g}, beyond RK4's stability limit (about 2.8); use at least "
+            f"(|λ| = {rho:.4g} rad per unit of time, {cycles:.3g} cycles per period) gives "
+            f"h·|λ| = {h * rho:.3g}, beyond RK4's stability limit (about 2.8); use at least "
             f"{int(np.ceil(model.period * rho / RK4_LIMIT))} steps, and {need} or more for "
             f"accuracy (h·|λ| ≤ 1; the model's default is {model.default_steps_per_period})")
 

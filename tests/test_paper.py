@@ -88,6 +88,8 @@ def test_paper_job_writes_figures_and_table(tmp_path):
     assert rows["case1"]["converged"] and rows["case2"]["converged"]
     assert rows["case3"]["max_lag_multiplier"] > 1
     assert "case1" in p.stdout and "to 1e-3" in p.stdout
+    gr = s["ground_resonance"]  # stdout states the settling criterion that Fig. 3 marks
+    assert f"max|Δx| < {gr['tol']:g} from period {gr['settled_period']}" in p.stdout
     for key, bound in (("case3-all-scheduled", 45), ("case3-scheduled", 60)):
         assert rows[key]["converged"] and rows[key]["periods_to_1e-6"] <= bound
         assert rows[key]["periods_jacobian"] == 0 and rows[key]["designs"] > 1

@@ -145,6 +145,7 @@ def _ground_resonance(out: str, say) -> dict:
     info = {
         "converged": ctl.converged, "periods": ctl.periods,
         "periods_to_1e-6": ctl.periods_to(1e-6),
+        "tol": ctl.tol, "settled_period": ctl.periods_to(ctl.tol),
         "spectral_radius_open_loop": ctl.spectral_radius_open,
         "spectral_radius_closed_loop": ctl.spectral_radius_closed,
         "spectral_radius_observer": ctl.spectral_radius_observer,
@@ -155,7 +156,8 @@ def _ground_resonance(out: str, say) -> dict:
         f"{model.parameters['inoperative']:g} damper off): open-loop max|Λ| = "
         f"{ctl.spectral_radius_open:.4f}; controlled from pitch and roll: "
         f"{'settled' if ctl.converged else 'did not settle'} "
-        f"(|Δx| < 1e-6 from period {ctl.periods_to(1e-6)}), ρ(A−BG) = "
+        f"(max|Δx| < {ctl.tol:g} from period {ctl.periods_to(ctl.tol)}, the figure's "
+        f"criterion), ρ(A−BG) = "
         f"{ctl.spectral_radius_closed:.4f}, ρ(A−LCA) = {ctl.spectral_radius_observer:.4f}; "
         f"without control the roll amplitude grows ×{grow:.3g} over {free.periods} revolutions",
     ]

@@ -14,6 +14,7 @@ True
 
 from . import models
 from .autopilot import trim
+from .blackbox import trim_black_box
 from .discrete import discrete_model, monodromy
 from .errors import (
     DimensionError,
@@ -26,11 +27,13 @@ from .errors import (
     TrimNotConverged,
 )
 from .floquet import FloquetResult, floquet, floquet_of_monodromy, periodic_orbit
+from .identify import Identification, identify
 from .jacobian import jacobian, set_threads
 from .model import Model
 from .period_map import period_map, trajectory
 from .results import StabilizeResult, TrimResult
 from .riccati import LQR, dare, dlqr, observer_gain, place
+from .simulator import Simulator
 from .stabilize import stabilize
 from .sweep import SweepResult, read_sweep, sweep
 
@@ -42,5 +45,5 @@ __all__ = [
     "discrete_model", "monodromy", "set_threads", "TrimResult", "StabilizeResult", "FloquetResult",
     "RotortrimError", "InputError", "DimensionError", "ParameterError", "LinearAlgebraError",
     "RiccatiError", "SimulationDiverged", "TrimNotConverged", "sweep", "SweepResult",
-    "read_sweep",
+    "read_sweep", "Simulator", "identify", "Identification", "trim_black_box",
 ]

@@ -9,6 +9,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ._validate import positive_float, positive_int, vector
+from .blackbox import trim_black_box
 from .design import Design
 from .errors import InputError, SimulationDiverged, TrimNotConverged, noting
 from .floquet import floquet as floquet_analysis
@@ -50,7 +51,11 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
 
     Parameters
     ----------
-    model : Model or str
+    model : Model, str or Simulator
+        A :class:`~rotortrim.simulator.Simulator` (a simulation whose states are hidden) is
+        trimmed from its trim errors and outputs by :func:`rotortrim.blackbox.trim_black_box`
+        (identification, then the same loop on the realization); the options that need states
+        do not apply to it.
     measure : None, "all", "trim-errors", list of names, or (p, n+c) array
         What of Z is measured. "trim-errors" is C = [0 | I], the constraint errors only.
     controls0, x0 : array, optional
@@ -117,6 +122,9 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
         designs), ``seconds`` (wall time), and ``periods_floquet`` (the Floquet analysis').
     """
     started = time.perf_counter()
+    if hasattr(model, "advance"):  # a Simulator: its states are hidden, identify from outputs
+        return trim_black_box(model, controls0=controls0, tol=tol, max_periods=max_periods,
+                              Q=Q, R=R, raise_on_failure=raise_on_failure, progress=progress)
     model = as_model(model)
     n, m, c = model.n_states, model.n_controls, model.n_constraints
     if c == 0:

@@ -35,6 +35,7 @@ import numpy as np
 
 from ._validate import as_float, positive_int, vector
 from .errors import DimensionError, InputError, ParameterError, SimulationDiverged
+from .period_map import period_map
 
 #: The attributes of the protocol (set per instance; :func:`check_simulator` checks them).
 PROTOCOL = ("period", "control_names", "constraint_names", "targets", "output_names", "advance")
@@ -122,8 +123,6 @@ class ModelSimulator(Simulator):
         self.periods_run = 0
 
     def advance(self, controls):
-        from .simulate import period_map
-
         th = vector(controls, self.model.n_controls, "controls")
         x, g = period_map(self.model, self.x, th, steps_per_period=self.steps_per_period)
         self.x = np.asarray(x, dtype=float)

@@ -115,9 +115,6 @@ impl Workspace {
     }
 }
 
-/// Stage times of the classical RK4 scheme, as fractions of the step h.
-const NODES: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
-
 /// One classical RK4 step from t to t + h of y' = f(t, y) with the quadrature q' = G(t, y)
 /// (accumulated into `q`), for any flat state: one case (x), k cases side by side (lockstep
 /// batch), or a state with its tangent directions ([x; S]). `eval(t, y, dy, dq)` writes the
@@ -125,9 +122,12 @@ const NODES: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
 /// [`period_map_batch`] and [`period_map_tangent`]:
 ///
 /// ```text
-/// k_i = f(t + c_i h, y + a_i h k_{i−1}),  c = (0, ½, ½, 1),  a = (0, ½, ½, 1)
-/// y ← y + Σ w_i k_i,   q ← q + Σ w_i G_i,   w = h (1/6, 1/3, 1/3, 1/6)
+/// k1 = f(t, y),  k2 = f(t + h/2, y + h/2 k1),  k3 = f(t + h/2, y + h/2 k2),  k4 = f(t + h, y + h k3)
+/// y ← y + (h/6 k1 + h/3 k2 + h/3 k3 + h/6 k4),   q ← q + h/6 G1 + h/3 G2 + h/3 G3 + h/6 G4
 /// ```
+///
+/// The stages are written out and each pass over the state is one zipped loop (no bounds checks):
+/// for the small built-in models the loop overhead is a good part of a step.
 #[inline(always)]
 fn rk4_step<F>(y: &mut [f64], q: &mut [f64], t: f64, h: f64, ws: &mut Workspace, mut eval: F) -> Result<()>
 where
@@ -135,33 +135,34 @@ where
 {
     let w = [h / 6.0, h / 3.0, h / 3.0, h / 6.0];
     let Workspace { slope, qslope, stage, sum } = ws;
-    let len = y.len();
-    for s in 0..4 {
-        let ts = t + NODES[s] * h;
-        eval(ts, if s == 0 { &*y } else { &*stage }, slope, qslope)?;
-        let ws_ = w[s];
-        if s == 0 {
-            for i in 0..len {
-                sum[i] = ws_ * slope[i];
-            }
-        } else {
-            for i in 0..len {
-                sum[i] += ws_ * slope[i];
-            }
+    let quadrature = |q: &mut [f64], g: &[f64], w: f64| {
+        for (qi, gi) in q.iter_mut().zip(g) {
+            *qi += w * gi;
         }
-        for (qi, gi) in q.iter_mut().zip(qslope.iter()) {
-            *qi += ws_ * gi;
-        }
-        if s < 3 {
-            let a = NODES[s + 1] * h;
-            for i in 0..len {
-                stage[i] = y[i] + a * slope[i];
-            }
-        }
+    };
+    // stage 1 at t, from y
+    eval(t, y, slope, qslope)?;
+    let half = 0.5 * h;
+    for (((s, p), &yi), &k) in sum.iter_mut().zip(stage.iter_mut()).zip(y.iter()).zip(slope.iter()) {
+        *s = w[0] * k;
+        *p = yi + half * k;
     }
-    for i in 0..len {
-        y[i] += sum[i];
+    quadrature(q, qslope, w[0]);
+    // stages 2 and 3 at t + h/2, the next stage points at y + h/2 k2 and y + h k3
+    for (i, a) in [(1, half), (2, h)] {
+        eval(t + half, stage, slope, qslope)?;
+        for (((s, p), &yi), &k) in sum.iter_mut().zip(stage.iter_mut()).zip(y.iter()).zip(slope.iter()) {
+            *s += w[i] * k;
+            *p = yi + a * k;
+        }
+        quadrature(q, qslope, w[i]);
     }
+    // stage 4 at t + h
+    eval(t + h, stage, slope, qslope)?;
+    for ((yi, &s), &k) in y.iter_mut().zip(sum.iter()).zip(slope.iter()) {
+        *yi += s + w[3] * k;
+    }
+    quadrature(q, qslope, w[3]);
     Ok(())
 }
 

@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
@@ -31,7 +32,8 @@ def commands():
 def test_readme_has_the_two_setup_commands():
     setup = [c for b in blocks("bash") for c in b.splitlines() if c.startswith("pip install")]
     assert setup == ['pip install . && rotortrim paper --out paper-out',
-                     'pip install ".[test]" && python -m pytest']
+                     'pip install ".[test]" --config-settings=maturin.build-args="--features '
+                     'test-hooks" && python -m pytest']
 
 
 def test_python_snippets_run(tmp_path, monkeypatch):
@@ -44,6 +46,8 @@ def test_python_snippets_run(tmp_path, monkeypatch):
         exec(compile(block, f"README.md python block {k + 1}", "exec"), namespace)
     assert (tmp_path / "trim.json").exists() and (tmp_path / "trim.png").exists()
     assert namespace["held"].converged
+    assert namespace["hidden"].converged  # the Simulator, trimmed from its outputs alone
+    assert np.max(np.abs(namespace["hidden"].controls - namespace["res"].controls)) < 1e-5
 
 
 @pytest.fixture(scope="module")

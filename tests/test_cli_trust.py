@@ -276,3 +276,36 @@ def test_discrete_system_is_a_python_control_state_space_that_round_trips():
     np.testing.assert_array_equal(sys_.A, res.A)
     K, S, E = control.dlqr(sys_, np.eye(5), np.eye(3))
     np.testing.assert_allclose(K, rotortrim.dlqr(res.A, res.B).G, rtol=1e-8, atol=1e-10)
+
+
+def test_an_undetectable_observer_is_worded_for_the_observer():
+    """Measuring β alone cannot see the trim errors' integrators; C = 0 sees nothing."""
+    p = run("trim", "flap", "--measure", "beta", "--quiet")
+    assert p.returncode == EXIT_BAD_INPUT
+    assert "observer cannot be designed" in p.stderr and "beta0" in p.stderr
+    assert "(A, B) is not stabilizable" not in p.stderr
+
+    def rhs(t, x, u):  # an unstable oscillator
+        return [x[1], -0.5 * x[0] + 0.02 * x[1] + u[0]]
+
+    m = rotortrim.Model.from_python(rhs, n_states=2, n_controls=1, period=2 * np.pi)
+    with pytest.raises(rotortrim.RiccatiError, match="do not see the mode") as info:
+        rotortrim.stabilize(m, measure=np.zeros((1, 2)), periods=2)
+    assert "|λ| = 1.06" in str(info.value)
+
+
+def test_dlqr_and_dare_take_state_space_objects():
+    control = pytest.importorskip("control")
+    signal = pytest.importorskip("scipy.signal")
+    rng = np.random.default_rng(3)
+    A, B = rng.normal(size=(5, 5)), rng.normal(size=(5, 2))
+    Q, R = np.eye(5), 2 * np.eye(2)
+    ref = rotortrim.dlqr(A, B, Q, R)
+    for sys_ in (control.ss(A, B, np.eye(5), 0, 1.0), signal.StateSpace(A, B, np.eye(5),
+                                                                        np.zeros((5, 2)), dt=1.0)):
+        got = rotortrim.dlqr(sys_, Q, R)
+        np.testing.assert_allclose(got.G, ref.G, rtol=1e-12)
+        np.testing.assert_allclose(rotortrim.dare(sys_, Q, R), ref.P, rtol=1e-12)
+    K, S, E = control.dlqr(control.ss(A, B, np.eye(5), 0, 1.0), Q, R)
+    np.testing.assert_allclose(ref.G, K, rtol=1e-8)
+    np.testing.assert_allclose(ref.P, S, rtol=1e-8)

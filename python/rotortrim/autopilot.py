@@ -271,7 +271,7 @@ def _autopilot(model, x, theta, measure, Q, R, max_periods, tol, observer_kind, 
     d = model.targets
     C, measure_name = measurement_matrix(measure, model.z_names, n)
     design = Design(n, Q=Q, R=R, C=C, observer=observer_kind, rate=rate,
-                    observer_rate=observer_rate)
+                    observer_rate=observer_rate, names=model.z_names)
     flight = _Flight(model, strategy, jac, sampling)
     with noting(f"while computing the Jacobian of '{model.name}' at the initial guess (period 1 "
                 f"of the trim)"):

@@ -46,11 +46,14 @@ class Design:
     observer : {"current", "paper"}
     rate, observer_rate : float in (0, 1]
         The prescribed rates (see the module's docstring); 1 is the paper's design.
+    names : list of str, optional
+        The names of Z's components, for the messages of an undetectable observer.
     """
 
     def __init__(self, n_states: int, *, Q=None, R=None, C=None, observer="current", rate=1.0,
-                 observer_rate=1.0):
+                 observer_rate=1.0, names=None):
         self.n = n_states
+        self.names = names  # of Z's components, for messages
         self.Q, self.R, self.C, self.kind = Q, R, C, observer
         self.rate = _rate(rate, "rate")
         self.observer_rate = _rate(observer_rate, "observer_rate")
@@ -73,7 +76,7 @@ class Design:
         L = None
         if self.C is not None:
             b = self.observer_rate
-            L = observer_gain(A / b, self.C).L
+            L = observer_gain(A / b, self.C, names=self.names).L
             if self.estimator is None:
                 self.estimator = Estimator(A, B, self.C, L, self.kind)
             else:

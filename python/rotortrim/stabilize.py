@@ -175,7 +175,7 @@ def stabilize(model, *, measure=None, x0=None, periods=None, control=True, contr
         G = lqr.G
         rho_closed = float(np.max(np.abs(lqr.closed_loop_eigenvalues)))
         if C is not None:
-            ob = observer_gain(A, C, Qo, Ro)
+            ob = observer_gain(A, C, Qo, Ro, names=flown.z_names)
             L = ob.L
             rho_obs = float(np.max(np.abs(ob.error_eigenvalues)))
             est = Estimator(A, B, C, L, observer)

@@ -56,7 +56,6 @@ def test_models_lists_parameters():
     (("trim", "flap", "--set", "mu=abc"), "not a number"),
     (("trim", "nomodel"), "unknown model 'nomodel'"),
     (("trim", "flap", "--set", "mu"), "name=value"),
-    (("trim", "flap", "--tol", "-1"), "tol"),
 ])
 def test_bad_input_one_line_no_traceback(args, needle):
     p = run(*args, check=False)

@@ -1,5 +1,7 @@
 """Hardening: every bad input raises its typed error naming the offending thing; errors in user
-code come back as themselves; divergence, non-convergence, panics and Ctrl-C are handled."""
+code come back as themselves; divergence, non-convergence, panics and Ctrl-C are handled; and the
+property tests: any parameters of a built-in model, anything a user's rhs returns, give a result
+or a typed error."""
 
 from __future__ import annotations
 
@@ -14,6 +16,9 @@ import time
 import numpy as np
 import pytest
 import rotortrim
+from _helpers import SETTINGS, arrays, mixed_float, outcome, shapes
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 from rotortrim import (
     DimensionError,
     InputError,
@@ -446,6 +451,35 @@ def test_stabilize_inputs():
                                               period=1.0))
 
 
+def test_bad_inputs_raise_typed_errors(flap):
+    with pytest.raises(rotortrim.ParameterError, match="unknown parameter 'bogus'.*valid parameters: gamma"):
+        rotortrim.models.flap(bogus=1.0)
+    with pytest.raises(rotortrim.InputError, match="'mu'.*not finite"):
+        rotortrim.models.flap(mu=float("nan"))
+    with pytest.raises(rotortrim.InputError, match="'gamma'.*physical range"):
+        rotortrim.models.flap(gamma=-1.0)
+    with pytest.raises(rotortrim.ParameterError, match="unknown model 'nope'"):
+        rotortrim.models.get("nope")
+    with pytest.raises(rotortrim.DimensionError, match=r"Q matrix; expected \(5, 5\) but found \(5, 3\)"):
+        rotortrim.trim(flap, Q=np.eye(5)[:, :3])
+    with pytest.raises(rotortrim.DimensionError, match="x0"):
+        rotortrim.period_map(flap, np.zeros(3), np.zeros(3))
+    with pytest.raises(rotortrim.InputError, match="NaN"):
+        rotortrim.period_map(flap, [np.nan, 0], np.zeros(3))
+    with pytest.raises(rotortrim.InputError, match="samples_per_period"):
+        rotortrim.period_map(flap, np.zeros(2), np.zeros(3), samples_per_period=2)
+    with pytest.raises(rotortrim.RiccatiError, match="not stabilizable"):
+        # the trim errors cannot be moved if the controls do not reach the blade (γ = 0)
+        rotortrim.trim(rotortrim.models.flap(gamma=0.0))
+
+
+def test_divergence_is_a_typed_error():
+    m = rotortrim.models.get("flap", P=0.0, gamma=0.0, beta0_target=0.0)
+    with pytest.raises(rotortrim.SimulationDiverged, match="exceeds the bound") as exc:
+        rotortrim.period_map(m, [0.0, 1e6], np.zeros(3))
+    assert isinstance(exc.value, FloatingPointError)
+
+
 # ---------------------------------------------------------------- bounded loops, non-convergence
 def test_max_periods_bounds_the_trim_and_non_convergence_is_reported():
     res = rotortrim.trim(FLAP, max_periods=3, tol=1e-12)
@@ -542,3 +576,60 @@ def test_ctrl_c_interrupts_a_long_jacobian_within_a_second(kind):
     assert waited < 1.0, f"KeyboardInterrupt {waited:.2f} s after SIGINT"
     # the next call works normally
     assert rotortrim.period_map(model, [0.1, 0.0], [0.0] * 3, steps_per_period=10)[0].shape == (2,)
+
+
+# ---------------------------------------------------------------- property tests
+@st.composite
+def builtin_models(draw):
+    info = draw(st.sampled_from(rotortrim.models.catalogue()))
+    names = [p.name for p in info.parameters] + ["bogus"]
+    params = draw(st.dictionaries(st.sampled_from(names), mixed_float, max_size=3))
+    return info.name, params
+
+
+@SETTINGS
+@given(builtin_models())
+def test_builtin_parameters_on_anything(case):
+    name, params = case
+    m = outcome(rotortrim.models.get, name, **params)
+    if m is not None:
+        assert all(math.isfinite(v) for v in m.parameters.values()), m.parameters
+        assert np.all(np.isfinite(m.targets))
+        out = outcome(rotortrim.period_map, m, np.zeros(m.n_states), np.zeros(m.n_controls),
+                      steps_per_period=16 * m.passages_per_period)
+        if out is not None:
+            assert np.all(np.isfinite(out[0])) and np.all(np.isfinite(out[1]))
+
+
+@SETTINGS
+@given(ret=arrays(shapes(2, 4)), vectorized=st.booleans(), n=st.integers(1, 3),
+       period=mixed_float, steps=st.integers(-1, 20))
+def test_user_model_returning_anything(ret, vectorized, n, period, steps):
+    """Whatever a user's rhs returns, the outcome is a result or a typed error."""
+    model = outcome(Model.from_python, lambda t, x, th: ret, n_states=n, n_controls=1,
+                    period=period, steps_per_period=steps, vectorized=vectorized)
+    assume(model is not None)
+    for call in (rotortrim.period_map, rotortrim.jacobian):
+        out = outcome(call, model, np.zeros(n), [0.0])
+        if out is not None:
+            arr = out[0] if isinstance(out, tuple) else out
+            assert np.all(np.isfinite(arr))
+
+
+@pytest.mark.skipif(numba is None, reason="numba not installed")
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(status=st.integers(-(2**31), 2**31 - 1), value=mixed_float)
+def test_numba_model_returning_anything(status, value):
+    from rotortrim.user_model import NUMBA_SIGNATURE
+
+    @numba.cfunc(NUMBA_SIGNATURE)
+    def rhs(t, x, th, out):
+        out[0] = value
+        return status
+
+    m = Model.from_numba(rhs, n_states=1, n_controls=0, period=1.0, steps_per_period=8)
+    out = outcome(rotortrim.period_map, m, [0.0], [])
+    if status != 0 or not math.isfinite(value):
+        assert out is None
+    elif abs(value) < 1e5:
+        assert out is not None and out[0][0] == pytest.approx(value)

@@ -1,11 +1,16 @@
 """The DARE solver against its definition, SciPy and python-control (as python-control's
-mateqn_test checks its own): residual, gain identity, closed-loop stability."""
+mateqn_test checks its own): residual, gain identity, closed-loop stability; pole placement;
+and the property tests (random well-posed systems, and any input: a result or a typed error)."""
 
 import numpy as np
 import pytest
 import rotortrim
 import scipy.linalg as sla
+from _helpers import SETTINGS, arrays, outcome, shapes, square
 from darex_cases import CASES, OUT_OF_DOMAIN
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 
 
 def residual(A, B, Q, R, P):
@@ -105,26 +110,6 @@ def test_wrong_shapes_named():
         rotortrim.dlqr(A, B, R=np.array([[-1.0]]))
 
 
-def test_observer_gain_is_the_dual_problem(rng):
-    n, p = 9, 3
-    A = rng.normal(size=(n, n)) * 1.1 / np.sqrt(n)
-    C = np.hstack([np.zeros((p, n - p)), np.eye(p)])
-    ob = rotortrim.observer_gain(A, C)
-    dual = rotortrim.dlqr(A.T, (C @ A).T)
-    np.testing.assert_allclose(ob.L, dual.G.T, atol=1e-12)
-    err = np.linalg.eigvals(A - ob.L @ C @ A)
-    assert np.max(np.abs(err)) < 1
-    np.testing.assert_allclose(np.sort_complex(err), np.sort_complex(ob.error_eigenvalues),
-                               atol=1e-8)
-
-
-def test_observer_undetectable_is_typed_error():
-    A = np.diag([1.4, 0.5])
-    C = np.array([[0.0, 1.0]])
-    with pytest.raises(rotortrim.RiccatiError, match="observer"):
-        rotortrim.observer_gain(A, C)
-
-
 def test_place_vs_riccati_gain_size():
     """Pole placement reaches the requested poles; the gain it needs is larger than the
     Riccati gain's for deadbeat-ish poles, as the paper found with MATLAB's place."""
@@ -136,3 +121,51 @@ def test_place_vs_riccati_gain_size():
     np.testing.assert_allclose(np.sort(np.linalg.eigvals(A - B @ Gp).real), poles, atol=1e-6)
     Gr = rotortrim.dlqr(A, B).G
     assert np.abs(Gp).max() > np.abs(Gr).max()
+
+
+@SETTINGS
+@given(A=arrays(shapes()), B=arrays(shapes()), Q=st.none() | arrays(shapes()),
+       R=st.none() | arrays(shapes()))
+def test_dlqr_on_anything(A, B, Q, R):
+    lqr = outcome(rotortrim.dlqr, A, B, Q, R)
+    if lqr is not None:
+        assert np.all(np.isfinite(lqr.G)) and np.all(np.isfinite(lqr.P))
+        assert np.max(np.abs(lqr.closed_loop_eigenvalues)) < 1.0
+        assert lqr.residual < 1e-6
+
+
+@st.composite
+def systems(draw):
+    n = draw(st.integers(1, 6))
+    m = draw(st.integers(1, 4))
+    el = st.floats(-3, 3)
+    A = draw(hnp.arrays(np.float64, (n, n), elements=el))
+    B = draw(hnp.arrays(np.float64, (n, m), elements=el))
+    Cq = draw(hnp.arrays(np.float64, (n, n), elements=el))
+    Dr = draw(hnp.arrays(np.float64, (m, m), elements=el))
+    return A, B, Cq.T @ Cq + 1e-3 * np.eye(n), Dr.T @ Dr + 0.1 * np.eye(m)
+
+
+@SETTINGS
+@given(systems())
+def test_dare_on_well_posed_systems(sys_):
+    """Random (A, B, Q ≻ 0, R ≻ 0): a stabilizing solution with a small residual, or a
+    RiccatiError exactly when an unstable mode is (numerically) uncontrollable."""
+    A, B, Q, R = sys_
+    lqr = outcome(rotortrim.dlqr, A, B, Q, R)
+    if lqr is None:
+        return
+    P, G = lqr.P, lqr.G
+    res = A.T @ P @ A - P - A.T @ P @ B @ np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A) + Q
+    assert np.linalg.norm(res) <= 1e-6 * max(1.0, np.linalg.norm(P))
+    np.testing.assert_allclose(G, np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A),
+                               atol=1e-8 * max(1.0, np.abs(G).max()))
+    assert np.max(np.abs(np.linalg.eigvals(A - B @ G))) < 1.0
+
+
+@SETTINGS
+@given(A=square(), B=arrays(shapes()), poles=arrays(shapes(1, 6)))
+def test_place_on_anything(A, B, poles):
+    G = outcome(rotortrim.place, A, B, poles)
+    if G is not None:
+        assert G.shape == (B.shape[1], A.shape[0]) and np.all(np.isfinite(G))

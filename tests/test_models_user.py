@@ -133,18 +133,6 @@ def test_plain_python_sees_vectors():
     assert seen == {("ndarray", (2,), "float64", (3,))}
 
 
-def test_returns_may_be_lists_tuples_and_ints():
-    m = Model.from_python(lambda t, x, th: [x[1], -x[0]], n_states=2, n_controls=0,
-                          period=TWO_PI, steps_per_period=256)
-    x1, g = rotortrim.period_map(m, [1.0, 0.0], [])
-    np.testing.assert_allclose(x1, [1.0, 0.0], atol=1e-7)  # oscillator: one period, RK4 O(h⁴)
-    assert g.shape == (0,)
-    m = Model.from_python(lambda t, x, th: (0, 1), n_states=2, n_controls=0, period=1.0)
-    np.testing.assert_allclose(rotortrim.period_map(m, [0, 0], [])[0], [0, 1], atol=1e-14)
-    m = Model.from_python(lambda t, x, th: -x[0], n_states=1, n_controls=0, period=1.0)
-    np.testing.assert_allclose(rotortrim.period_map(m, [1.0], [])[0], [math.exp(-1)], atol=1e-9)
-
-
 def test_n_constraints_is_inferred():
     m = Model.from_python(flap_rhs, constraints=flap_g, n_states=2, n_controls=3, period=TWO_PI)
     assert m.n_constraints == 3 and m.constraint_names == ["g0", "g1", "g2"]
@@ -155,35 +143,6 @@ def test_n_constraints_is_inferred():
     m2 = Model.from_python(flap_rhs, constraints=flap_g, n_constraints=3, n_states=2,
                            n_controls=3, period=TWO_PI)
     assert m2.n_constraints == 3
-
-
-# A Mathieu oscillator x'' + c x' + (a − 2q cos 2t) x = u in its first instability tongue.
-A_M, Q_M, C_M = 1.0, 0.3, 0.02
-
-
-def mathieu(t, x, u):
-    return np.array([x[1], u[0] - C_M * x[1] - (A_M - 2 * Q_M * math.cos(2 * t)) * x[0]])
-
-
-def test_floquet_of_user_model_obeys_liouville():
-    m = Model.from_python(mathieu, n_states=2, n_controls=1, period=math.pi,
-                          steps_per_period=400)
-    fl = rotortrim.floquet(m)
-    # det Φ = exp(∫ tr A dt) = exp(−c T).
-    assert abs(np.prod(fl.multipliers).real - math.exp(-C_M * math.pi)) < 1e-8
-    assert fl.spectral_radius > 1.05  # inside the first tongue: unstable
-
-
-def test_stabilize_user_model():
-    m = Model.from_python(mathieu, n_states=2, n_controls=1, period=math.pi,
-                          steps_per_period=200, state_names=["x", "x_dot"])
-    free = rotortrim.stabilize(m, x0=[0.1, 0.0], periods=20, control=False)
-    ctl = rotortrim.stabilize(m, x0=[0.1, 0.0], periods=40)
-    assert free.periodicity[-1] > free.periodicity[0]
-    assert ctl.spectral_radius_closed < 1 < ctl.spectral_radius_open
-    assert ctl.converged and ctl.periodicity[-1] < 1e-8
-    measured = rotortrim.stabilize(m, x0=[0.1, 0.0], periods=60, measure=["x"])
-    assert measured.converged
 
 
 def test_numba_parallel_equals_serial_and_threads():

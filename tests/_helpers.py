@@ -1,0 +1,59 @@
+"""Helpers shared by the test modules of several data-path steps: the paper's flap set-up, a
+Mathieu oscillator as a user model, and the Hypothesis strategies and outcome checks of the
+property tests (a result or a typed rotortrim error, never a crash or a silent NaN)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import HealthCheck, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+from rotortrim import RotortrimError
+
+#: The paper's flap case: inflow ratio and coning target (pass as ``rotortrim.models.flap(**…)``).
+FLAP_PAPER = dict(lam=0.03, beta0_target=0.05)
+
+# A Mathieu oscillator x'' + c x' + (a − 2q cos 2t) x = u in its first instability tongue.
+A_M, Q_M, C_M = 1.0, 0.3, 0.02
+
+
+def mathieu(t, x, u):
+    return np.array([x[1], u[0] - C_M * x[1] - (A_M - 2 * Q_M * math.cos(2 * t)) * x[0]])
+
+
+SETTINGS = settings(max_examples=150, deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow])
+
+#: Any float64: NaN, ±inf, subnormals, ±1e308.
+any_float = st.floats(allow_nan=True, allow_infinity=True, width=64)
+#: Mostly moderate values, sometimes anything.
+mixed_float = st.one_of(st.floats(-10, 10), st.floats(-10, 10), st.floats(-10, 10), any_float)
+
+
+def arrays(shape_strategy, elements=mixed_float):
+    return shape_strategy.flatmap(lambda s: hnp.arrays(np.float64, s, elements=elements))
+
+
+def shapes(max_dims=2, max_side=5):
+    return hnp.array_shapes(min_dims=0, max_dims=max_dims, min_side=0, max_side=max_side)
+
+
+def typed(exc: BaseException) -> None:
+    """Fail unless ``exc`` is one of rotortrim's own errors, and not a bug report."""
+    assert isinstance(exc, RotortrimError), f"{type(exc).__name__}: {exc}"
+    assert "internal error" not in str(exc), str(exc)
+    assert str(exc), "an error must say what is wrong"
+
+
+def outcome(call, *args, **kwargs):
+    try:
+        return call(*args, **kwargs)
+    except RotortrimError as exc:
+        typed(exc)
+        return None
+
+
+def square(n_strategy=st.integers(0, 5), elements=mixed_float):
+    return n_strategy.flatmap(lambda n: hnp.arrays(np.float64, (n, n), elements=elements))

@@ -513,7 +513,7 @@ def run_cli(*args):
     (["trim", "flap", "--set", "gamma=five"], 2, "'five' is not a number"),
     (["trim", "flap", "--set", "gama=5"], 2, "unknown parameter 'gama'"),
     (["trim", "flip"], 2, "unknown model 'flip'"),
-    (["trim", "flap", "--max-periods", "0"], 2, "max_periods must be at least 1"),
+    (["trim", "flap", "--max-periods", "0"], 2, "max-periods must be at least 1"),
     (["trim", "flap", "--tol", "-1"], 2, "tol must be finite and positive"),
 ])
 def test_cli_exit_codes(args, code, match):

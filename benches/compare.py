@@ -318,7 +318,7 @@ def row_dare(out, quick):
         r_sp = dare_residual(A, B, Q, R, scipy.linalg.solve_discrete_are(A, B, Q, R))
         r_ct = dare_residual(A, B, Q, R, control.dare(A, B, Q, R, method="slycot")[0])
         ratio = t_sp / t_rt
-        need = 5.0 if n <= 20 else (1.0 if n <= 200 else None)
+        need = 10.0 if n <= 20 else (1.0 if n <= 200 else None)  # issue 11, item 4
         ok_t = need is None or ratio >= need
         ok_r = r_rt <= 10 * max(r_sp, 1e-16)
         out["dare"].append(dict(n=n, rotortrim_s=t_rt, scipy_s=t_sp, control_dare_slycot_s=t_ct,

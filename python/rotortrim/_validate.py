@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .errors import DimensionError, InputError
@@ -69,6 +71,8 @@ def weight(value, n: int, what: str, *, definite: bool) -> np.ndarray:
     """
     if value is None:
         return np.eye(n)
+    if _diagonal_weight_ok(value, n, definite):
+        return value
     arr = as_float(value, f"{what} matrix")
     if arr.ndim == 0:
         arr = float(arr) * np.eye(n)
@@ -100,6 +104,28 @@ def weight(value, n: int, what: str, *, definite: bool) -> np.ndarray:
 #: The largest count (steps, periods, threads, …) rotortrim takes: the core counts in 64 bits,
 #: and more than 2³¹ steps or periods would run for days.
 MAX_COUNT = 2**31 - 1
+
+
+def _diagonal_weight_ok(value, n: int, definite: bool) -> bool:
+    """Whether ``value`` is a C-contiguous float64 (n × n) *diagonal* array that :func:`weight`
+    accepts: the common case, decided in ~2 µs (the full checks take ~14 µs, a DARE at n = 4 less
+    than 10 µs). ``False`` sends it through the full checks, which also word any error."""
+    if not (type(value) is np.ndarray and value.dtype == _F64 and value.shape == (n, n) and n > 0
+            and value.flags.c_contiguous):
+        return False
+    diag = value.diagonal().tolist()
+    # diagonal: as many non-zeros as on the diagonal (NaN counts as non-zero)
+    if np.count_nonzero(value) != n - diag.count(0.0):
+        return False
+    if not math.isfinite(sum(diag)):  # NaN or ±inf on the diagonal (or an overflow: full checks)
+        return False
+    lo, hi = min(diag), max(diag)
+    # a diagonal matrix is symmetric and its eigenvalues are its diagonal; scale as in weight
+    scale = max(1.0, -lo, hi)
+    return lo > 1e-14 * scale if definite else lo >= -1e-10 * scale
+
+
+_F64 = np.dtype(np.float64)
 
 
 def positive_int(value, what: str, *, minimum: int = 1) -> int:

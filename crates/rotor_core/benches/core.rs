@@ -76,7 +76,7 @@ fn dare_problem(n: usize) -> (Mat<f64>, Mat<f64>) {
 fn bench_dare(c: &mut Criterion) {
     let mut g = c.benchmark_group("dare");
     g.sample_size(10);
-    for n in [5usize, 9, 50, 200] {
+    for n in [4usize, 5, 9, 20, 50, 200] {
         let (a, b) = dare_problem(n);
         let (q, r) = (Mat::<f64>::identity(n, n), Mat::<f64>::identity(3, 3));
         g.bench_function(BenchmarkId::from_parameter(n), |bch| bch.iter(|| dlqr(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref()).unwrap()));

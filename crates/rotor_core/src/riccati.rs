@@ -29,6 +29,9 @@ use crate::linalg::{self, check, pbh_margin, symmetrize};
 use faer::linalg::solvers::Solve;
 use faer::{c64, Mat, MatRef, Side};
 
+mod small;
+pub use small::SMALL_MAX;
+
 /// Iteration limits and tolerances.
 #[derive(Debug, Clone)]
 pub struct DareOptions {
@@ -140,8 +143,29 @@ fn stein(ac: MatRef<'_, f64>, m: MatRef<'_, f64>) -> Option<Mat<f64>> {
 }
 
 /// The stabilizing solution P of the DARE, with its gain; see the module docs.
+///
+/// Orders n, m ≤ [`SMALL_MAX`] take a path with the same method on plain dense loops (see
+/// `riccati/small.rs`); [`dare_general`] is the faer path every order can take.
 pub fn dare(a: MatRef<'_, f64>, b: MatRef<'_, f64>, q: MatRef<'_, f64>, r: MatRef<'_, f64>, opts: &DareOptions) -> Result<Lqr> {
+    if a.nrows() <= SMALL_MAX && b.ncols() <= SMALL_MAX && a.nrows() > 0 {
+        return small::dare_small(a, b, q, r, opts);
+    }
+    dare_general(a, b, q, r, opts)
+}
+
+/// [`dare`] on faer's kernels at any order (the path above [`SMALL_MAX`]); public so that the
+/// two paths can be compared.
+pub fn dare_general(a: MatRef<'_, f64>, b: MatRef<'_, f64>, q: MatRef<'_, f64>, r: MatRef<'_, f64>, opts: &DareOptions) -> Result<Lqr> {
     linalg::with_parallelism(a.nrows(), || dare_inner(a, b, q, r, opts))
+}
+
+/// Eigenvalues, by the small path's QR iteration at orders ≤ [`SMALL_MAX`].
+fn eig(m: MatRef<'_, f64>) -> Result<Vec<c64>> {
+    if m.nrows() <= SMALL_MAX {
+        small::eigenvalues(m)
+    } else {
+        linalg::eigenvalues(m)
+    }
 }
 
 fn dare_inner(a: MatRef<'_, f64>, b: MatRef<'_, f64>, q: MatRef<'_, f64>, r: MatRef<'_, f64>, opts: &DareOptions) -> Result<Lqr> {
@@ -281,7 +305,7 @@ pub fn observer_gain(a: MatRef<'_, f64>, c: MatRef<'_, f64>, q: MatRef<'_, f64>,
     })?;
     let l = d.g.transpose().to_owned();
     let err = a - &l * &ca;
-    let error_dynamics = linalg::eigenvalues(err.as_ref())?;
+    let error_dynamics = eig(err.as_ref())?;
     Ok(Observer { l, p: d.p, error_dynamics, residual: d.residual })
 }
 

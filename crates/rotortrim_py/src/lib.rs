@@ -194,7 +194,10 @@ fn observer_gain<'py>(
     r: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<(Arr2<'py>, Arr2<'py>, CArr1<'py>, f64)> {
     let (a, c, q, r) = (to_mat(&a), to_mat(&c), to_mat(&q), to_mat(&r));
-    let o = run(py, move |_| riccati::observer_gain(a.as_ref(), c.as_ref(), q.as_ref(), r.as_ref()))?;
+    // as in `dare`: a small design is shorter than the watcher thread's start
+    let small = a.nrows() <= 100;
+    let work = move |_| riccati::observer_gain(a.as_ref(), c.as_ref(), q.as_ref(), r.as_ref());
+    let o = if small { run_inline(py, work)? } else { run(py, work)? };
     Ok((mat_to_py(py, o.l.as_ref()), mat_to_py(py, o.p.as_ref()), c_array(py, &o.error_dynamics), o.residual))
 }
 

@@ -5,8 +5,8 @@ import pytest
 import rotortrim
 from rotortrim.blackbox import trim_black_box
 from rotortrim.errors import InputError
-from rotortrim.identify import identify, identify_pulses, required_samples
-from rotortrim.simulator import Simulator
+from rotortrim.identify import identify, identify_pulses, required_samples, step_responses
+from rotortrim.simulator import ModelSimulator, Simulator
 
 
 class LinearSim(Simulator):
@@ -36,6 +36,12 @@ class LinearSim(Simulator):
 
     def restore(self, token):
         self.x = token.copy()
+
+    def clone(self):
+        other = object.__new__(type(self))
+        other.__dict__.update(self.__dict__)
+        other.x = self.x.copy()
+        return other
 
     def trim_solution(self):
         """Θ with a fixed point x* = Φx* + ΓΘ + f and H x* + KΘ + h = d (c = m)."""
@@ -252,3 +258,95 @@ def test_scheduled_pulse_reidentification_on_a_linear_system():
     np.testing.assert_allclose(res.controls, sim.trim_solution(), atol=1e-8)
     # every re-identification costs (m + 1)(2·3 + 1) periods from a saved state
     assert res.periods_identify == 1 + 21 * (1 + res.reidentifications)
+
+
+# --- case b from a cold start: receding horizon on measured step responses -------------------
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_step_responses_exact_on_an_unstable_linear_system(workers):
+    """The measured free response and step responses equal the closed forms of the linear
+    system (e_k = H x_k + K Θ + h), the simulator is back where it was, and threads on clones
+    give the same numbers as the sequential runs."""
+    sim = random_system([-0.34 + 0.98j, 1.08 + 0j, 0.5 + 0j], m=2, c=2, p=1, seed=8)
+    sim.x = sim.x * 50
+    x_start = sim.x.copy()
+    theta = np.array([0.3, -0.2])
+    N, M = 6, 3
+    resp = step_responses(sim, theta, horizon=N, moves=M, amplitude=0.1, workers=workers)
+    np.testing.assert_array_equal(sim.x, x_start)
+    assert resp.periods == N + 2 * (N + N - 1 + N - 2)
+    x = x_start.copy()
+    for k in range(N):
+        g = sim.H @ x + sim.K @ theta + sim.h
+        x = sim.phi @ x + sim.gam @ theta + sim.f
+        np.testing.assert_allclose(resp.free[k], np.concatenate([g - sim.targets, sim.S @ x]),
+                                   rtol=1e-10, atol=1e-10)
+    for j in range(M):
+        for k in range(N):
+            if k < j:
+                assert not resp.steps[j, k].any()
+                continue
+            # a step at period j: x_i moves by sum_{l<i-j} phi^l gam for i > j
+            dx = sum((np.linalg.matrix_power(sim.phi, ell) @ sim.gam for ell in range(k - j)),
+                     np.zeros_like(sim.gam))
+            de = sim.H @ dx + sim.K
+            dy = sim.S @ (sim.phi @ dx + sim.gam)
+            np.testing.assert_allclose(resp.steps[j, k], np.vstack([de, dy]), rtol=1e-7,
+                                       atol=1e-7)
+
+
+def test_model_simulator_clone_is_independent():
+    m = rotortrim.models.get("flap-lag-torsion")
+    sim = ModelSimulator(m, outputs=["beta"], x0=np.full(m.n_states, 1e-3))
+    token = sim.save()
+    twin = sim.clone()
+    g1, y1 = twin.advance(np.full(3, 0.01))
+    np.testing.assert_array_equal(sim.x, np.full(m.n_states, 1e-3))  # the original did not move
+    g0, y0 = sim.advance(np.full(3, 0.01))
+    np.testing.assert_array_equal(g0, g1)
+    np.testing.assert_array_equal(y0, y1)
+    twin.restore(token)  # tokens are portable between a simulator and its clones
+    np.testing.assert_array_equal(twin.x, np.full(m.n_states, 1e-3))
+
+
+def test_predictive_trim_of_an_unstable_linear_system():
+    sim = random_system([-0.34 + 0.98j, 1.08 + 0j, 0.5 + 0j], m=2, c=2, seed=9)
+    # three unstable directions and c = 2 trim errors: the plan needs M·m ≥ 3 + 2 moves
+    res = trim_black_box(sim, method="predictive", amplitude=0.01, tol=1e-10, max_step=None,
+                         moves=4, max_periods=200)
+    assert res.converged
+    np.testing.assert_allclose(res.controls, sim.trim_solution(), atol=1e-8)
+    x = sim.x.copy()
+    sim.advance(res.controls)
+    assert np.max(np.abs(sim.x - x)) < 1e-8  # the hidden state is on the (unstable) fixed point
+    per = 30 + 2 * (30 + 29 + 28 + 27)
+    assert res.periods_identify == (res.periods_flown + 1) * per
+
+
+def test_predictive_needs_save_restore():
+    nosave = random_system([0.5 + 0j], m=1, c=1)
+    nosave.save = nosave.restore = None
+    with pytest.raises(InputError, match="save"):
+        trim_black_box(nosave, method="predictive")
+    with pytest.raises(InputError, match="moves"):
+        step_responses(random_system([0.5 + 0j], m=1, c=1), [0.0], horizon=2, moves=3)
+
+
+def test_case_b_unstable_rotor_from_zero_by_receding_horizon():
+    """Case 3 (the lag pair at |Λ| = 1.038 on the trimmed orbit) from Θ = 0, x0 = 0, from the
+    trim errors alone: ``method="predictive"`` measures the free and step responses along the
+    actual (growing, changing) transient from a saved state every period and flies the first
+    move of a plan weighted by the prescribed rate."""
+    m = rotortrim.models.flap_lag_torsion(omega_zeta=0.7, mu=0.4, dpl=-0.01)
+    newton = rotortrim.trim(m, method="newton", tol=1e-10)
+    assert newton.floquet.spectral_radius > 1.03  # the orbit is unstable
+    sim = Simulator.from_model(m, outputs=[])
+    res = trim_black_box(sim, method="predictive", tol=1e-6, max_periods=100)
+    assert res.converged
+    assert np.max(np.abs(res.controls - newton.controls)) < 1e-6
+    # the hidden state is on the unstable trimmed orbit (the full-state truth)
+    assert np.max(np.abs(sim.x - newton.x0)) < 1e-4
+    # the trim errors the loop reports are the simulator's: one more period from where it is
+    g, _ = sim.advance(res.controls)
+    assert np.max(np.abs(g - m.targets)) < 1e-6
+    assert res.periods_identify == (res.periods_flown + 1) * (30 + 3 * (30 + 29))

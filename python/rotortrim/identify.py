@@ -356,3 +356,120 @@ def identify_pulses(sim, controls0=None, *, amplitude: float = 1e-5, hankel: int
         last_error=last[:c].copy(), last_output=last[c:].copy(), state_prediction=s0,
         L=estimator_gain(A, C),
     )
+
+
+@dataclass
+class StepResponses:
+    """What :func:`step_responses` measured from one saved state.
+
+    ``free[k]`` (N × q) is the measurement [e_k; y_k] of period k with the controls held at
+    ``controls`` (e = g − d, y the outputs at the period's end), k = 0 … N − 1 from the saved
+    point; ``steps[j, k]`` (M × N × q × m) is ∂[e_k; y_k]/∂Θ for the controls stepped at
+    period j and held there (zero for k < j), by one-sided differences of ``amplitude``.
+    ``periods`` periods were simulated (N + m Σ_j (N − j)).
+    """
+
+    controls: np.ndarray
+    free: np.ndarray
+    steps: np.ndarray
+    amplitude: float
+    periods: int
+
+
+def step_responses(sim, controls, *, horizon: int = 30, moves: int = 2,
+                   amplitude: float = 1e-6, workers: int = 1) -> StepResponses:
+    """Measure the free response and the control step responses of ``sim`` from where it is,
+    over ``horizon`` periods, with save/restore; the simulator is restored afterwards.
+
+    The held run (controls at ``controls``) is flown first, saving the state before each of
+    its periods; then, for each move time j < ``moves`` and each control i, a run restored to
+    the state saved before period j flies the rest of the horizon with control i held
+    ``amplitude`` higher. Its difference from the held run, divided by the amplitude, is the
+    response to a control step at period j *along the actual trajectory*: exact to first order
+    in the amplitude even when the trajectory is a growing transient whose linearization
+    changes from period to period (no time-invariant model is assumed, so none can be wrong).
+
+    Parameters
+    ----------
+    sim : Simulator
+        With ``save``/``restore``; with ``clone()`` too when ``workers`` > 1.
+    controls : array (m,)
+        The controls held (the simulator's units, rad for the blade models).
+    horizon : int
+        N, periods per run (default 30).
+    moves : int
+        M ≤ N, the move times j = 0 … M − 1 (default 2).
+    amplitude : float
+        The step, in the controls' units (default 1e-6 rad).
+    workers : int
+        With ``workers`` > 1 and a ``clone()`` method, the m·M stepped runs run in that many
+        threads, each on its own clone (the built-in models release the GIL while they
+        integrate); default 1 (sequential, on ``sim`` itself).
+
+    Returns
+    -------
+    StepResponses
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .simulator import can_clone, can_save
+
+    check_simulator(sim)
+    if not can_save(sim):
+        raise InputError("step responses need a simulator with save() and restore(token)")
+    m, c, p_out = len(sim.control_names), len(sim.constraint_names), len(sim.output_names)
+    q = c + p_out
+    theta = vector(controls, m, "controls")
+    N = positive_int(horizon, "horizon")
+    M = positive_int(moves, "moves")
+    if M > N:
+        raise InputError(f"moves = {M} must not exceed horizon = {N}")
+    amplitude = positive_float(amplitude, "amplitude")
+    workers = positive_int(workers, "workers")
+    targets = np.asarray(sim.targets, dtype=float).reshape(-1)
+
+    def measure(s, th, k):
+        g, y = advance(s, th, k)
+        return np.concatenate([np.asarray(g, dtype=float) - targets, y])
+
+    tokens, free = [], np.zeros((N, q))
+    for k in range(N):
+        tokens.append(sim.save())
+        with noting(f"in period {k} of the held run of the step responses (controls {theta})"):
+            free[k] = measure(sim, theta, k)
+
+    def run(s, j, i):
+        th = theta.copy()
+        th[i] += amplitude
+        out = np.zeros((N - j, q))
+        with noting(f"in the run with control {i} stepped at period {j} (controls {th})"):
+            for k in range(j, N):
+                out[k - j] = measure(s, th, k)
+        return out
+
+    jobs = [(j, i) for j in range(M) for i in range(m)]
+    out = {}
+    if workers > 1 and can_clone(sim):
+        clones = []
+        try:
+            with ThreadPoolExecutor(max_workers=workers) as pool:
+                futures = {}
+                for j, i in jobs:
+                    sim.restore(tokens[j])
+                    clones.append(sim.clone())
+                    futures[(j, i)] = pool.submit(run, clones[-1], j, i)
+                out = {key: f.result() for key, f in futures.items()}
+        finally:
+            for s in clones:
+                if callable(getattr(s, "close", None)):
+                    s.close()
+    else:
+        for j, i in jobs:
+            sim.restore(tokens[j])
+            out[(j, i)] = run(sim, j, i)
+    sim.restore(tokens[0])
+    steps = np.zeros((M, N, q, m))
+    for (j, i), r in out.items():
+        steps[j, j:, :, i] = (r - free[j:]) / amplitude
+    return StepResponses(controls=theta.copy(), free=free, steps=steps, amplitude=amplitude,
+                         periods=N + m * sum(N - j for j in range(M)))

@@ -21,6 +21,8 @@ subclassing :class:`Simulator` only adds the documentation, the adapters and
                           y (p,) the outputs at its end
 ``save()``, ``restore``   optional: ``save() -> token`` and ``restore(token)`` return the
                           simulation to a saved point (FMI's get/set FMU state)
+``clone()``               optional: an independent copy in the current state (experiments
+                          from one saved state then run in parallel threads)
 ========================  ===================================================================
 
 A black box must be *repeatable* (the same controls from the same point give the same g and y)
@@ -135,6 +137,16 @@ class ModelSimulator(Simulator):
     def restore(self, token):
         self.x = np.array(token[0], dtype=float)
 
+    def clone(self) -> ModelSimulator:
+        """An independent copy in this one's current state (the model shared: it is not
+        modified by a period): for experiments in parallel threads. Tokens of ``save`` are
+        portable between a simulator and its clones."""
+        other = object.__new__(ModelSimulator)
+        other.__dict__.update(self.__dict__)
+        other.x = self.x.copy()
+        other._index = list(self._index)
+        return other
+
 
 def _names(value, what: str, *, minimum: int) -> list[str]:
     if isinstance(value, str) or not hasattr(value, "__iter__"):
@@ -193,6 +205,12 @@ def check_simulator(sim) -> Simulator:
 def can_save(sim) -> bool:
     """Whether ``sim`` offers ``save`` and ``restore``."""
     return callable(getattr(sim, "save", None)) and callable(getattr(sim, "restore", None))
+
+
+def can_clone(sim) -> bool:
+    """Whether ``sim`` offers ``clone()`` (an independent copy in its current state, e.g.
+    :meth:`ModelSimulator.clone`, :meth:`rotortrim.fmu.FMUSimulator.clone`)."""
+    return callable(getattr(sim, "clone", None))
 
 
 def advance(sim, controls, period: int | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -1,9 +1,10 @@
 //! `ring`: a scalable test model — N = n/2 coupled periodic oscillators on a ring.
 //!
 //! ```text
-//! q_i'' + c q_i' + ω_i²(1 + ε cos(ψ + φ_i)) q_i + α q_i³ + κ(2q_i − q_{i−1} − q_{i+1})
+//! q_i'' + c_i q_i' + ω_i²(1 + ε cos(ψ + φ_i)) q_i + α q_i³ + κ(2q_i − q_{i−1} − q_{i+1})
 //!     = f0 (1 + sin(ψ + φ_i)) + Σ_j u_j δ_{i, i_j},
 //! ω_i = ω (1 + s (2i/(N−1) − 1)),   φ_i = 2πi/N,   indices mod N,
+//! c_i = c, except c_u = `unstable_damping` for the one oscillator u = `unstable` (if ≥ 0),
 //! ```
 //!
 //! with ()' = d/dψ and period 2π. The stiffnesses vary along the ring (0.8ω … 1.2ω at the default
@@ -15,6 +16,13 @@
 //! per revolution, well away from the parametric resonances ω ≈ k/2), so the auto-pilot trims it
 //! with unit weights from Θ = 0 whatever n.
 //!
+//! `unstable = u ≥ 0` gives oscillator u the damping `unstable_damping` (negative: it feeds
+//! energy in). Uncoupled (κ = 0) that oscillator's free response grows by the multiplier
+//! |Λ| = e^{−c_u π} per revolution whatever ε (Liouville: det Φ_u = e^{−2π c_u} for its 2 × 2
+//! block, whose multipliers are a complex pair away from the parametric resonances); coupled, det Φ =
+//! e^{−2π Σ c_i} still, and an oscillator with c_u < 0 next to the controls makes an unstable ring
+//! that the auto-pilot and the black-box loop must stabilize while they trim it.
+//!
 //! States: x = (q_0 … q_{N−1}, q_0' … q_{N−1}') (displacements first: the right-hand side and its
 //! tangent are then unit-stride loops). The cubic term α keeps the model (mildly) nonlinear. Its
 //! tangent (the exact Jacobian) is written by hand and costs O(n) per direction.
@@ -25,7 +33,7 @@ use crate::model::{Tangent, Model, ModelSpec, ParamSpec, Params};
 use std::f64::consts::PI;
 
 const SPECS: &[ParamSpec] = &[
-    ParamSpec::new("n", 20.0, 6.0, 20000.0, "number of states (even: n/2 oscillators)"),
+    ParamSpec::new("n", 20.0, 6.0, 200000.0, "number of states (even: n/2 oscillators)"),
     ParamSpec::new("omega", 1.5, 0.1, 10.0, "mean natural frequency ω, per rev"),
     ParamSpec::new("spread", 0.2, 0.0, 0.9, "relative spread s of the natural frequencies along the ring"),
     ParamSpec::new("damping", 0.3, 0.0, 10.0, "viscous damping c, per rev"),
@@ -35,6 +43,8 @@ const SPECS: &[ParamSpec] = &[
     ParamSpec::new("f0", 0.1, -10.0, 10.0, "amplitude of the once-per-rev load on every oscillator"),
     ParamSpec::new("target", 0.05, -10.0, 10.0, "desired mean displacement of the controlled oscillators"),
     ParamSpec::new("steps", 64.0, 4.0, 100000.0, "default RK4 steps per revolution"),
+    ParamSpec::new("unstable", -1.0, -1.0, 99999.0, "index u of the oscillator with damping unstable_damping (−1: none)"),
+    ParamSpec::new("unstable_damping", -0.15, -10.0, 10.0, "damping c_u of oscillator u (negative: unstable), per rev"),
 ];
 
 /// The registry entry.
@@ -55,6 +65,9 @@ pub struct Ring {
     kappa: f64,
     cubic: f64,
     f0: f64,
+    /// The oscillator with its own damping, and c − c_u (added to its q'' as (c − c_u) q').
+    unstable: Option<usize>,
+    damping_excess: f64,
     /// ω_i².
     w2: Vec<f64>,
     /// cos φ_i, sin φ_i.
@@ -78,6 +91,14 @@ impl Ring {
             return Err(Error::invalid("parameter 'steps' of model 'ring'", format!("{steps} must be an integer")));
         }
         let n_osc = n as usize / 2;
+        let u = p.value("unstable");
+        if u.fract() != 0.0 || u >= n_osc as f64 {
+            return Err(Error::invalid(
+                "parameter 'unstable' of model 'ring'",
+                format!("{u} must be −1 (none) or an integer oscillator index below n/2 = {n_osc}"),
+            ));
+        }
+        let unstable = (u >= 0.0).then_some(u as usize);
         let (omega, spread) = (p.value("omega"), p.value("spread"));
         let w2 = (0..n_osc)
             .map(|i| {
@@ -109,6 +130,8 @@ impl Ring {
             kappa: p.value("kappa"),
             cubic: p.value("cubic"),
             f0: p.value("f0"),
+            unstable,
+            damping_excess: p.value("damping") - p.value("unstable_damping"),
             w2,
             cphi: phi.iter().map(|v| v.cos()).collect(),
             sphi: phi.iter().map(|v| v.sin()).collect(),
@@ -120,6 +143,11 @@ impl Ring {
     /// The oscillators the three controls act on.
     pub fn controlled(&self) -> [usize; 3] {
         self.ctrl
+    }
+
+    /// The oscillator with its own damping `unstable_damping`, if any.
+    pub fn unstable(&self) -> Option<usize> {
+        self.unstable
     }
 
     /// The stiffness k_i(ψ) = ω_i²(1 + ε cos(ψ + φ_i)) of oscillator i at (sin ψ, cos ψ).
@@ -149,6 +177,9 @@ impl Model for Ring {
         }
         for (j, &i) in self.ctrl.iter().enumerate() {
             dv[i] += th[j];
+        }
+        if let Some(u) = self.unstable {
+            dv[u] += self.damping_excess * v[u];
         }
         Ok(())
     }
@@ -185,6 +216,9 @@ impl Tangent for Ring {
             for (l, &i) in self.ctrl.iter().enumerate() {
                 ov[i] += tht[3 * j + l];
             }
+            if let Some(u) = self.unstable {
+                ov[u] += self.damping_excess * tv[u];
+            }
         }
         Ok(())
     }
@@ -205,6 +239,7 @@ mod tests {
     use super::*;
     use crate::integrate::MapOptions;
     use crate::jacobian::{jacobian, Difference, JacobianOptions};
+    use faer::Mat;
 
     fn ring(n: f64) -> Ring {
         Ring::new(&[("n".into(), n)]).unwrap()
@@ -235,5 +270,77 @@ mod tests {
         let phi = crate::discrete::monodromy(ex.j.as_ref(), 16);
         let r = crate::linalg::spectral_radius(phi.as_ref()).unwrap();
         assert!(r < 0.6, "spectral radius {r}");
+    }
+
+    fn monodromy_of(m: &Ring) -> Mat<f64> {
+        let n = m.n_states();
+        let ex = jacobian(m, &vec![0.0; n], &[0.0; 3], &MapOptions::new(), &JacobianOptions { difference: Difference::Exact, ..Default::default() }).unwrap();
+        crate::discrete::monodromy(ex.j.as_ref(), n)
+    }
+
+    #[test]
+    fn negative_damping_grows_at_the_predicted_rate() {
+        // uncoupled and linear: oscillator 2's 2×2 block has det e^{−2π c_u} (Liouville) and
+        // complex multipliers, so |Λ| = e^{−c_u π}; every other block e^{−cπ}
+        let cu = -0.2;
+        let given = |kappa: f64| -> Vec<(String, f64)> {
+            [("n", 16.0), ("kappa", kappa), ("cubic", 0.0), ("f0", 0.0), ("steps", 256.0), ("unstable", 2.0), ("unstable_damping", cu)]
+                .iter()
+                .map(|(k, v)| (k.to_string(), *v))
+                .collect()
+        };
+        let m = Ring::new(&given(0.0)).unwrap();
+        assert_eq!(m.unstable(), Some(2));
+        let phi = monodromy_of(&m);
+        let rate = (-cu * PI).exp();
+        let r = crate::linalg::spectral_radius(phi.as_ref()).unwrap();
+        assert!((r - rate).abs() < 1e-7 * rate, "spectral radius {r}, predicted {rate}");
+        let block = Mat::from_fn(2, 2, |i, j| phi[(2 + 8 * i, 2 + 8 * j)]);
+        let eig = crate::linalg::eigenvalues(block.as_ref()).unwrap();
+        assert!(eig.iter().all(|l| l.im.abs() > 1e-3 && (l.norm() - rate).abs() < 1e-7 * rate), "{eig:?}");
+        // the free response itself: 40 revolutions from q_2 = 1e-9, by the period map
+        let mut x = vec![0.0_f64; 16];
+        x[2] = 1e-9;
+        let e0 = (x[2] * x[2] + x[10] * x[10]).sqrt();
+        let mut amp = Vec::new();
+        for _ in 0..40 {
+            x = crate::integrate::period_map(&m, &x, &[0.0; 3], &MapOptions::new()).unwrap().x;
+            amp.push((x[2] * x[2] + x[10] * x[10]).sqrt() / e0);
+        }
+        // the norm of M^k x0 is rate^k times a bounded, oscillating factor: its geometric mean
+        // growth over revolutions 20..40 is the rate to within that factor's 20th root
+        let growth = (amp[39] / amp[19]).powf(1.0 / 20.0);
+        assert!((growth / rate - 1.0).abs() < 0.02, "free response grows by {growth} per rev, predicted {rate}");
+        assert!(amp[39] > 10.0);
+        // coupled: det Φ = e^{−2π Σ c_i} (Liouville; RK4 at 256 steps keeps it to ~1e-7
+        // relative), and the ring is still unstable (ρ ≈ 1.50 here: κ spreads the mode onto
+        // damped neighbours; c_u = −0.07 would give ρ ≈ 0.91)
+        let m = Ring::new(&given(0.2)).unwrap();
+        let phi = monodromy_of(&m);
+        let eig = crate::linalg::eigenvalues(phi.as_ref()).unwrap();
+        let logdet: f64 = eig.iter().map(|l| l.norm().ln()).sum();
+        let predicted = -2.0 * PI * (7.0 * 0.3 + cu);
+        assert!((logdet - predicted).abs() < 1e-5, "log|det Φ| = {logdet}, Liouville {predicted}");
+        assert!(crate::linalg::spectral_radius(phi.as_ref()).unwrap() > 1.0);
+    }
+
+    #[test]
+    fn unstable_index_is_validated() {
+        let bad = |u: f64| Ring::new(&[("n".into(), 10.0), ("unstable".into(), u)]).unwrap_err().to_string();
+        assert!(bad(5.0).contains("'unstable'"), "{}", bad(5.0));
+        assert!(bad(1.5).contains("below n/2 = 5"));
+        assert!(Ring::new(&[("n".into(), 10.0), ("unstable".into(), -2.0)]).is_err());
+        assert_eq!(Ring::new(&[("n".into(), 10.0), ("unstable".into(), 4.0)]).unwrap().unstable(), Some(4));
+        assert_eq!(ring(10.0).unstable(), None);
+    }
+
+    #[test]
+    fn largest_ring_builds_and_one_period_stays_bounded() {
+        // n = 200,000 (the parameter's maximum): one revolution by RK4 at the default 64 steps,
+        // from rest with the load on, stays bounded (the fastest mode, ω_max²(1 + ε) + 4κ, gives
+        // h|λ| ≈ 0.2, far inside RK4's stability limit whatever n)
+        let m = ring(200000.0);
+        let x = crate::integrate::period_map(&m, &vec![0.0; 200000], &[0.0; 3], &MapOptions::new()).unwrap().x;
+        assert!(x.iter().all(|v| v.is_finite() && v.abs() < 1.0));
     }
 }

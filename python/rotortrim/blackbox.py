@@ -80,7 +80,7 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                    reidentify_from: str = "experiment", method: str = "okid",
                    reidentify_every: int | None = None, pulse_threshold: float = 1e-6,
                    horizon: int = 30, moves: int = 2, rate: float = 0.8,
-                   max_step: float | None = 0.1, workers: int = 1,
+                   max_step: float | None = 0.03, workers: int = 1,
                    raise_on_failure: bool = False,
                    progress: Progress | None = None) -> BlackBoxTrimResult:
     """Trim a :class:`~rotortrim.simulator.Simulator` from its trim errors and outputs alone.
@@ -137,7 +137,7 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
         ``method="predictive"`` only (see :func:`_trim_predictive`): the horizon N of the
         experiments (default 30 periods), the move times M (default 2), the prescribed rate α
         (default 0.8: period k of the horizon weighted α^−k), the trust region max|ΔΘ| per
-        period (default 0.1, in the controls' units; None: none) and the threads of the
+        period (default 0.03, in the controls' units; None: none) and the threads of the
         experiments (default 1; more need ``sim.clone()``).
 
     Returns

@@ -38,7 +38,7 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
          tol=1e-6, observer="current", method="autopilot", steps_per_period=None,
          samples_per_period=1, floquet=True, raise_on_failure=False, observer_start="jacobian",
          relinearize: int | None = None, difference: str = "auto", strategy: str = "paper",
-         rate="auto", observer_rate="auto", max_step="auto",
+         rate="auto", observer_rate="auto", max_step="auto", black_box: dict | None = None,
          progress: Progress | None = None) -> TrimResult:
     """Trim ``model``: find controls Θ and a periodic orbit x0 with x(τ) = x0 and g = d.
 
@@ -55,7 +55,8 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
         A :class:`~rotortrim.simulator.Simulator` (a simulation whose states are hidden) is
         trimmed from its trim errors and outputs by :func:`rotortrim.blackbox.trim_black_box`
         (identification, then the same loop on the realization); the options that need states
-        do not apply to it.
+        do not apply to it; ``black_box`` passes options to it (e.g.
+        ``{"method": "predictive"}`` for an unstable rotor started off its orbit).
     measure : None, "all", "trim-errors", list of names, or (p, n+c) array
         What of Z is measured. "trim-errors" is C = [0 | I], the constraint errors only.
     controls0, x0 : array, optional
@@ -124,7 +125,8 @@ def trim(model, *, measure=None, controls0=None, x0=None, Q=None, R=None, max_pe
     started = time.perf_counter()
     if hasattr(model, "advance"):  # a Simulator: its states are hidden, identify from outputs
         return trim_black_box(model, controls0=controls0, tol=tol, max_periods=max_periods,
-                              Q=Q, R=R, raise_on_failure=raise_on_failure, progress=progress)
+                              Q=Q, R=R, raise_on_failure=raise_on_failure, progress=progress,
+                              **(black_box or {}))
     model = as_model(model)
     n, m, c = model.n_states, model.n_controls, model.n_constraints
     if c == 0:

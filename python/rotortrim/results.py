@@ -274,3 +274,26 @@ class StabilizeResult:
         from .plotting import plot_stabilize
 
         return plot_stabilize(self, path, **kw)
+
+
+@dataclass
+class BlackBoxTrimResult(TrimResult):
+    """A :class:`TrimResult` of :func:`trim_black_box`, with the identification's accounting.
+
+    ``trim_errors[k]`` are the trim errors e of flown period k+1 and ``periodicity[k]`` the
+    largest output increment max|Δy| there (0 with no outputs); ``x0`` is empty (the state is
+    hidden). ``periods_identify`` periods went to the initial experiment and ``periods_flown``
+    to the loop (including any re-identification's dithered periods).
+    """
+
+    identification: object | None = None  # a rotortrim.identify.Identification
+    periods_identify: int = 0
+    periods_flown: int = 0
+    reidentifications: int = 0
+    innovation_ratio: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def error_norms(self) -> np.ndarray:
+        """max|e| per flown period."""
+        return (np.max(np.abs(self.trim_errors), axis=1) if self.trim_errors.size
+                else np.zeros(0))

@@ -295,6 +295,8 @@ def dare_problem(n, seed=0):
 
 
 def row_dare(out, quick):
+    import importlib.util
+
     import control
     import scipy.linalg
 
@@ -302,6 +304,10 @@ def row_dare(out, quick):
     rows = [("3. DARE (time; residual ‖Res‖/max(1,‖P‖))", "rotortrim", "SciPy", "ratio",
              "target")]
     out["dare"] = []
+    slycot = importlib.util.find_spec("slycot") is not None
+    if not slycot:
+        print("slycot is not installed: the control.dare/control.dlqr (slycot) columns are left "
+              "empty; pip install 'rotortrim[bench]' (or slycot) to time them", flush=True)
     for n in sizes:
         A, B, Q, R = dare_problem(n)
         mt = 0.5 if n <= 200 else 0.1
@@ -312,11 +318,13 @@ def row_dare(out, quick):
         else:
             t_rt = best_time(lambda: rotortrim.dare(A, B, Q, R), min_total=mt)
             t_sp = best_time(lambda: scipy.linalg.solve_discrete_are(A, B, Q, R), min_total=mt)
-        t_ct = best_time(lambda: control.dare(A, B, Q, R, method="slycot"), min_total=mt)
-        t_dl = best_time(lambda: control.dlqr(A, B, Q, R, method="slycot"), min_total=mt)
+        t_ct = t_dl = r_ct = float("nan")
+        if slycot:
+            t_ct = best_time(lambda: control.dare(A, B, Q, R, method="slycot"), min_total=mt)
+            t_dl = best_time(lambda: control.dlqr(A, B, Q, R, method="slycot"), min_total=mt)
+            r_ct = dare_residual(A, B, Q, R, control.dare(A, B, Q, R, method="slycot")[0])
         r_rt = dare_residual(A, B, Q, R, rotortrim.dare(A, B, Q, R))
         r_sp = dare_residual(A, B, Q, R, scipy.linalg.solve_discrete_are(A, B, Q, R))
-        r_ct = dare_residual(A, B, Q, R, control.dare(A, B, Q, R, method="slycot")[0])
         ratio = t_sp / t_rt
         need = 10.0 if n <= 20 else (1.0 if n <= 200 else None)  # issue 11, item 4
         ok_t = need is None or ratio >= need
@@ -328,8 +336,11 @@ def row_dare(out, quick):
         target = ("faster" if need == 1.0 else f"≥ {need:g}×") if need else "(report)"
         rows.append((f"  n = {n}: rotortrim | SciPy | control.dare | control.dlqr (slycot)",
                      f"{fmt_t(t_rt)} ({r_rt:.1e})",
-                     f"{fmt_t(t_sp)} ({r_sp:.1e}) | {fmt_t(t_ct)} ({r_ct:.1e}) | {fmt_t(t_dl)}",
-                     f"{ratio:.1f}× faster than SciPy, {t_ct / t_rt:.1f}× than control",
+                     f"{fmt_t(t_sp)} ({r_sp:.1e}) | "
+                     + (f"{fmt_t(t_ct)} ({r_ct:.1e}) | {fmt_t(t_dl)}" if slycot
+                        else "(no slycot) | (no slycot)"),
+                     f"{ratio:.1f}× faster than SciPy"
+                     + (f", {t_ct / t_rt:.1f}× than control" if slycot else ""),
                      f"{target}: {'met' if ok_t else 'NOT met'}; residual ≤ 10× SciPy's: "
                      f"{'met' if ok_r else 'NOT met'}"))
     return rows

@@ -309,3 +309,20 @@ def test_dlqr_and_dare_take_state_space_objects():
     K, S, E = control.dlqr(control.ss(A, B, np.eye(5), 0, 1.0), Q, R)
     np.testing.assert_allclose(ref.G, K, rtol=1e-8)
     np.testing.assert_allclose(ref.P, S, rtol=1e-8)
+
+
+def test_a_huge_grid_is_refused_and_a_large_one_announced(tmp_path):
+    p = run("sweep", "flap", "--grid", "mu=0:0.5:10000", "--grid", "gamma=1:10:10000",
+            "--out", str(tmp_path / "huge.csv"))
+    assert p.returncode == EXIT_BAD_INPUT and "100,000,000 cases" in p.stderr
+    proc = subprocess.Popen([sys.executable, "-m", "rotortrim.cli", "sweep", "flap", "--grid",
+                             "mu=0:0.5:200", "--grid", "gamma=1:10:100", "--out",
+                             str(tmp_path / "large.csv"), "--quiet"],
+                            stderr=subprocess.PIPE, text=True, env=ENV)
+    try:
+        line = proc.stderr.readline()
+    finally:
+        proc.kill()
+        proc.wait()
+        proc.stderr.close()
+    assert "20,000 cases" in line and "--resume" in line

@@ -3,6 +3,7 @@ plot-sweep``."""
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 
@@ -32,10 +33,25 @@ def _file_error(exc: OSError, path) -> int:
     return EXIT_FILE
 
 
+#: A grid with more cases than this is refused (its rows alone would not fit a working day).
+MAX_CASES = 10**7
+
+#: A grid with more cases than this says how many before it starts.
+ANNOUNCE_CASES = 10**4
+
+
 def cmd_sweep(args) -> int:
     """``rotortrim sweep``: run the sweep, print a summary (and the band of a 1-D stability
     sweep) on stdout; progress on stderr on a terminal."""
     grid = parse_grid(args.grid)
+    cases = math.prod(len(v) for v in grid.values())
+    shape = " × ".join(f"{len(v):,} {k}" for k, v in grid.items())
+    if cases > MAX_CASES:
+        raise InputError(f"the grid has {cases:,} cases ({shape}), more than {MAX_CASES:,}: "
+                         f"split it into several sweeps")
+    if cases > ANNOUNCE_CASES:
+        print(f"rotortrim: {cases:,} cases ({shape}); rows are written as each finishes, Ctrl-C "
+              f"stops the sweep and --resume continues it", file=sys.stderr, flush=True)
     params = parse_set(args.set)
     kw = {"constraints": args.constraints} if args.constraints else {}
     clash = sorted(set(grid) & set(params))

@@ -38,6 +38,7 @@ from .period_map import period_map
 from .results import display
 from .stabilize import stabilize
 from .sweep import cmd_plot_sweep, cmd_sweep
+from .sweep.grid import parse_set
 
 
 class CliError(InputError):
@@ -45,21 +46,8 @@ class CliError(InputError):
     whether this module runs as ``rotortrim`` or as ``python -m rotortrim.cli``)."""
 
 
-def _parse_set(items: list[str]) -> dict[str, float]:
-    params: dict[str, float] = {}
-    for item in items or []:
-        if "=" not in item:
-            raise CliError(f"--set expects name=value, got {item!r}")
-        name, value = item.split("=", 1)
-        try:
-            params[name.strip()] = float(value)
-        except ValueError:
-            raise CliError(f"--set {name.strip()}: {value!r} is not a number") from None
-    return params
-
-
 def _model(args):
-    params = _parse_set(args.set)
+    params = parse_set(args.set)
     kw = {}
     if getattr(args, "constraints", None):
         kw["constraints"] = args.constraints

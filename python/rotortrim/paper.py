@@ -165,14 +165,14 @@ def _ground_resonance(out: str, say) -> dict:
 
 
 def _table(rows) -> str:
-    head = (f"{'case':<16} {'measured':<12} {'result':<22} {'to 1e-3':>7} {'to 1e-6':>7} "
+    head = (f"{'case':<20} {'measured':<12} {'result':<22} {'to 1e-3':>7} {'to 1e-6':>7} "
             f"{'θ0, θs, θc (deg)':>28} {'max|Λ|':>8} {'lag |Λ|':>8}")
     lines = ["flap-lag-torsion (auto-pilot, unit weights, from Θ = 0; multipliers at the Newton trim)",
              head, "-" * len(head)]
     for r in rows:
         res = "converged" if r["converged"] else (r["note"] or "not converged")
         c = ", ".join(f"{v:+.4f}" for v in r["controls_deg"])
-        lines.append(f"{r['case']:<16} {r['measure']:<12} {res:<22} "
+        lines.append(f"{r['case']:<20} {r['measure']:<12} {res:<22} "
                      f"{str(r['periods_to_1e-3']):>7} {str(r['periods_to_1e-6']):>7} {c:>28} "
                      f"{r['max_multiplier']:>8.4f} {r['max_lag_multiplier'] or 0:>8.4f}")
     return "\n".join(lines)

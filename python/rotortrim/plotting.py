@@ -83,29 +83,39 @@ def plot_trim(result, path=None, *, overlay=None, labels=None, title=None):
         for i, res in enumerate(overlays)]
     unit_e = unit_c = ""
     bounded_e, bounded_c = [], []
+    proxies = []  # one legend entry per overlaid run (its style), beside the quantities' colours
     for res, (style, mark, width), lab in runs:
         k = np.arange(1, len(res.trim_errors) + 1)
         every = max(1, len(k) // 30)
         suffix = f" {lab}" if lab else ""
-        bounded = bool(res.converged) or res is result
+        main = res is result
+        diverged = bool(res.extra.get("diverged_in_period")) and not res.converged
+        alpha = 0.35 if diverged else 1.0  # a diverging run is drawn faint: it is clipped anyway
+        hide = "" if main else "_"  # overlays' lines stay out of the legend (a proxy stands in)
+        line = dict(linestyle=style, marker=mark, ms=3.5, markevery=every, lw=width, mfc="none",
+                    alpha=alpha)
+        bounded = bool(res.converged) or main
         for i, name in enumerate(res.constraint_names):
             v, unit_e = _deg(res, name, res.trim_errors[:, i])
-            ax1.plot(k, v, linestyle=style, color=colors[i % len(colors)], marker=mark, ms=3.5,
-                     markevery=every, lw=width, mfc="none", label=f"{LABELS.get(name, name)}{suffix}")
+            ax1.plot(k, v, color=colors[i % len(colors)],
+                     label=f"{hide}{LABELS.get(name, name)}{suffix}", **line)
             if bounded:
                 bounded_e.append(v)
         for i, name in enumerate(res.control_names):
             v, unit_c = _deg(res, name, res.control_history[:, i])
-            ax2.plot(k, v, linestyle=style, color=colors[i % len(colors)], marker=mark, ms=3.5,
-                     markevery=every, lw=width, mfc="none", label=f"{LABELS.get(name, name)}{suffix}")
+            ax2.plot(k, v, color=colors[i % len(colors)],
+                     label=f"{hide}{LABELS.get(name, name)}{suffix}", **line)
             if bounded:
                 bounded_c.append(v)
+        if not main:
+            proxies.append(plt.Line2D([], [], color="0.3", label=lab or "overlay",
+                                      **dict(line, alpha=1.0, markevery=None)))
         if len(k):
             ax3.semilogy(k, np.max(np.abs(res.trim_errors), axis=1), linestyle=style,
-                         color="C3", lw=width, label=f"max|g − d|{suffix}")
+                         color="C3", lw=width, alpha=alpha, label=f"max|g − d|{suffix}")
             ax3.semilogy(k, np.maximum(res.periodicity, 1e-300), linestyle=style, color="C7",
-                         lw=width, label=f"max|Δx|{suffix}")
-            if not res.converged and res.extra.get("diverged_in_period"):
+                         lw=width, alpha=alpha, label=f"max|Δx|{suffix}")
+            if diverged:
                 ax3.axvline(k[-1], color="0.3", lw=0.8, ls=style)
                 ax3.annotate(f"diverged{suffix}", xy=(k[-1], ax3.get_ylim()[1]), fontsize=7,
                              ha="right", va="top", rotation=90)
@@ -119,8 +129,17 @@ def plot_trim(result, path=None, *, overlay=None, labels=None, title=None):
     ax2.set_ylabel(f"control{f' ({unit_c})' if unit_c else ''}")
     ax3.set_ylabel("error" + _units_label(result, result.state_names + result.constraint_names))
     ax3.set_xlabel("period (revolution) n")
+    main_label = labels[0] or "this run"
+    for ax in (ax1, ax2):
+        handles, names = ax.get_legend_handles_labels()
+        if proxies:  # the quantities in the main run's style, then one entry per overlay
+            names = [n.removesuffix(f" {labels[0]}") if labels[0] else n for n in names]
+            handles += [plt.Line2D([], [], color="0.3", linestyle="-", marker="o", mfc="none",
+                                   label=main_label)] + proxies
+            names += [main_label] + [p.get_label() for p in proxies]
+        ax.legend(handles, names, fontsize=7, ncol=2)
+    ax3.legend(fontsize=7, ncol=2)
     for ax in (ax1, ax2, ax3):
-        ax.legend(fontsize=7, ncol=2)
         ax.grid(alpha=0.3)
     status = "converged" if result.converged else "not converged"
     fig.suptitle(title or f"Trim of {result.model} ({result.method}, measured: {result.measure}, "

@@ -40,7 +40,7 @@
 
 use super::ModelInfo;
 use crate::error::{Error, ModelError, Result};
-use crate::model::{Model, ModelSpec, ParamSpec, Params};
+use crate::model::{Model, ModelSpec, ParamSpec, Params, Tangent};
 use std::f64::consts::PI;
 
 /// The largest number of blades (the right-hand side works in fixed-size stack arrays).
@@ -273,6 +273,12 @@ impl GroundResonance {
 }
 
 impl Model for GroundResonance {
+    /// The model is linear and homogeneous in (x, Θ): f = A(t)x + B(t)Θ, so its directional
+    /// derivative is f itself at the direction, and the exact Jacobian of the period map is the
+    /// RK4 map applied to the directions (see [`Tangent`] below).
+    fn tangent(&self) -> Option<&dyn Tangent> {
+        Some(self)
+    }
     fn spec(&self) -> &ModelSpec {
         &self.spec
     }
@@ -336,6 +342,23 @@ impl Model for GroundResonance {
     }
 }
 
+impl Tangent for GroundResonance {
+    /// f(t, x, Θ) and, for each of the k directions, ∂f/∂x·xt + ∂f/∂Θ·tht = f(t, xt, tht): the
+    /// right-hand side is linear and homogeneous in (x, Θ) (no forcing term), so this is exact.
+    fn rhs_tangent(&self, t: f64, x: &[f64], theta: &[f64], k: usize, xt: &[f64], tht: &[f64], dx: &mut [f64], dxt: &mut [f64]) -> std::result::Result<(), ModelError> {
+        self.rhs(t, x, theta, dx)?;
+        let (n, m) = (self.spec.n_states, self.spec.n_controls);
+        for j in 0..k {
+            self.rhs(t, &xt[j * n..(j + 1) * n], &tht[j * m..(j + 1) * m], &mut dxt[j * n..(j + 1) * n])?;
+        }
+        Ok(())
+    }
+    /// No trim constraints.
+    fn constraints_tangent(&self, _t: f64, _x: &[f64], _theta: &[f64], _k: usize, _xt: &[f64], _tht: &[f64], _g: &mut [f64], _gt: &mut [f64]) -> std::result::Result<(), ModelError> {
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -348,6 +371,37 @@ mod tests {
     fn err(given: &[(&str, f64)]) -> String {
         let g: Vec<(String, f64)> = given.iter().map(|(k, v)| (k.to_string(), *v)).collect();
         GroundResonance::new(&g).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn the_exact_jacobian_is_the_period_map_of_the_directions() {
+        // linear and homogeneous: column j of ∂x(τ)/∂[x0; Θ] is x(τ) from x0 = e_j (or Θ = e_j)
+        use crate::integrate::{period_map, MapOptions};
+        use crate::jacobian::{jacobian, Difference, JacobianOptions};
+        let m = model(&[]);
+        let n = m.n_states();
+        let o = MapOptions::default();
+        let exact = JacobianOptions { difference: Difference::Exact, ..Default::default() };
+        let x0: Vec<f64> = (0..n).map(|i| 1e-3 * (i as f64 + 1.0).cos()).collect();
+        let jac = jacobian(&m, &x0, &[250.0], &o, &exact).unwrap();
+        for j in 0..=n {
+            let (mut e, mut th) = (vec![0.0; n], vec![0.0]);
+            if j < n { e[j] = 1.0 } else { th[0] = 1.0 }
+            let col = period_map(&m, &e, &th, &o).unwrap().x;
+            for i in 0..n {
+                let want = col[i] - if i == j { 1.0 } else { 0.0 };
+                let got = jac.j[(i, j)];
+                assert!((got - want).abs() <= 1e-12 * (1.0 + want.abs()), "J[{i},{j}] = {got}, x(τ) of the direction: {want}");
+            }
+        }
+        let central = JacobianOptions { difference: Difference::Central, ..Default::default() };
+        let fd = jacobian(&m, &x0, &[250.0], &o, &central).unwrap();
+        for i in 0..n {
+            for j in 0..n {
+                let (a, b) = (jac.j[(i, j)], fd.j[(i, j)]);
+                assert!((a - b).abs() <= 1e-6 * (1.0 + a.abs()), "J[{i},{j}]: exact {a}, central {b}");
+            }
+        }
     }
 
     /// A small deterministic generator (xorshift) for random test points.

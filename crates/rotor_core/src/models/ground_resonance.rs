@@ -388,8 +388,8 @@ mod tests {
             let (mut e, mut th) = (vec![0.0; n], vec![0.0]);
             if j < n { e[j] = 1.0 } else { th[0] = 1.0 }
             let col = period_map(&m, &e, &th, &o).unwrap().x;
-            for i in 0..n {
-                let want = col[i] - if i == j { 1.0 } else { 0.0 };
+            for (i, &c) in col.iter().enumerate() {
+                let want = c - if i == j { 1.0 } else { 0.0 };
                 let got = jac.j[(i, j)];
                 assert!((got - want).abs() <= 1e-12 * (1.0 + want.abs()), "J[{i},{j}] = {got}, x(τ) of the direction: {want}");
             }

@@ -37,7 +37,7 @@ from .paper import run_paper
 from .period_map import period_map
 from .results import display
 from .stabilize import stabilize
-from .sweep import cmd_plot_sweep, cmd_sweep
+from .sweep.commands import cmd_plot_sweep, cmd_sweep
 from .sweep.grid import parse_set
 
 

@@ -50,7 +50,6 @@ Design
 from __future__ import annotations
 
 from ..bands import band_scan
-from .commands import cmd_plot_sweep, cmd_sweep, print_summary
 from .grid import parse_grid
 from .run import sweep
 from .store import SweepFileLocked, read_sweep
@@ -60,3 +59,14 @@ from .table import SweepResult
 
 __all__ = ["SweepFileLocked", "SweepResult", "band_scan", "cmd_plot_sweep", "cmd_sweep", "parse_grid",
            "print_summary", "read_sweep", "sweep"]
+
+
+def __getattr__(name: str):
+    """The command-line entry points (``cmd_sweep``, ``cmd_plot_sweep``, ``print_summary``) load
+    with :mod:`rotortrim.sweep.commands`, which imports the plotting layer: not at ``import
+    rotortrim``."""
+    if name in ("cmd_sweep", "cmd_plot_sweep", "print_summary"):
+        from . import commands
+
+        return getattr(commands, name)
+    raise AttributeError(f"module 'rotortrim.sweep' has no attribute {name!r}")

@@ -5,15 +5,6 @@ from __future__ import annotations
 
 import sys
 
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
-
 from ..errors import InputError
 
 
@@ -21,6 +12,17 @@ class RichProgress:
     """A progress bar on stderr: cases done of the total, failures, elapsed time and ETA."""
 
     def __init__(self, title: str, total: int, done: int):
+        # rich is imported here, when a bar is shown: it costs ~35 ms, and `import rotortrim`
+        # (which imports this module) should not pay it
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+
         self._p = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                            TextColumn("cases {task.fields[failed]}"), TimeElapsedColumn(),
                            TextColumn("ETA"), TimeRemainingColumn(), transient=False)

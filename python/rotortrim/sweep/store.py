@@ -28,7 +28,6 @@ import io
 import json
 import os
 from contextlib import contextmanager
-from importlib import metadata
 
 from ..errors import InputError, RotortrimError
 from .table import TEXT_COLUMNS, SweepResult, format_value, parse_value
@@ -52,8 +51,10 @@ class SweepFileLocked(RotortrimError, OSError):
 def package_version() -> str:
     """The installed rotortrim version ("unknown" when not installed as a distribution)."""
     try:
+        from importlib import metadata  # ~20 ms to import: only when a sweep file is written
+
         return metadata.version("rotortrim")
-    except metadata.PackageNotFoundError:  # pragma: no cover - run from a source tree
+    except ImportError:  # pragma: no cover - run from a source tree
         return "unknown"
 
 

@@ -47,6 +47,13 @@ def _design(ident: Identification, Q, R):
     return Aa, Ba, dlqr(Aa, Ba, Q, R)
 
 
+def _log_entry(period: int, ident, lqr, amplitude: float, fit: float) -> dict:
+    """What the run's log keeps of a design on a realization."""
+    return {"period": period, "order": ident.order, "amplitude": amplitude, "fit_residual": fit,
+            "closed_loop_spectral_radius": float(np.max(np.abs(lqr.closed_loop_eigenvalues))),
+            "multipliers": ident.multipliers}
+
+
 def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_periods: int = 300,
                    Q=None, R=None, amplitude: float = 1e-5, periods: int | None = None,
                    order: int | None = None, observer_order: int | None = None,
@@ -168,10 +175,7 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
     redone = 0
     periods_reidentify = 0
     designed_at = 0
-    log = [{"period": 0, "order": ident.order, "amplitude": ident.amplitude,
-            "fit_residual": ident.fit_residual,
-            "closed_loop_spectral_radius": float(np.max(np.abs(lqr.closed_loop_eigenvalues))),
-            "multipliers": ident.multipliers}]
+    log = [_log_entry(0, ident, lqr, ident.amplitude, ident.fit_residual)]
     stall_window = positive_int(stall_window, "stall_window")
     converged = False
     k = 0
@@ -217,11 +221,7 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                 sbar = ident.state_prediction.copy()
                 redone += 1
                 designed_at = len(ratios)
-                log.append({"period": k, "order": ident.order, "amplitude": dither_amp,
-                            "fit_residual": ident.fit_residual,
-                            "closed_loop_spectral_radius": float(np.max(np.abs(
-                                lqr.closed_loop_eigenvalues))),
-                            "multipliers": ident.multipliers})
+                log.append(_log_entry(k, ident, lqr, dither_amp, ident.fit_residual))
             continue
         if level < tol and float(np.max(np.abs(C[:c] @ sbar))) < tol:
             converged = True
@@ -255,11 +255,7 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                 sbar = ident.state_prediction.copy()
                 redone += 1
                 designed_at = len(ratios)
-                log.append({"period": k, "order": ident.order, "amplitude": amplitude,
-                            "fit_residual": ident.prediction_error,
-                            "closed_loop_spectral_radius": float(np.max(np.abs(
-                                lqr.closed_loop_eigenvalues))),
-                            "multipliers": ident.multipliers})
+                log.append(_log_entry(k, ident, lqr, amplitude, ident.prediction_error))
             elif reidentify_from == "loop":
                 q = c + p_out
                 dither_left = -(-5 * required_samples(m, q, p_obs) // 4)
@@ -287,11 +283,7 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                 sbar = ident.state_prediction.copy()
                 redone += 1
                 designed_at = len(ratios)
-                log.append({"period": k, "order": ident.order, "amplitude": amplitude,
-                            "fit_residual": ident.fit_residual,
-                            "closed_loop_spectral_radius": float(np.max(np.abs(
-                                lqr.closed_loop_eigenvalues))),
-                            "multipliers": ident.multipliers})
+                log.append(_log_entry(k, ident, lqr, amplitude, ident.fit_residual))
     res = _result(sim, converged, k, history, errors, dys, tol, first, ident, Aa, Ba, G, L, lqr,
                   redone, ratios, log, periods_reidentify)
     if raise_on_failure and not converged:

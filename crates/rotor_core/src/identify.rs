@@ -256,16 +256,7 @@ mod tests {
     use super::*;
     use faer::c64;
 
-    /// A small deterministic generator (xorshift) so that the tests need no crate.
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        }
-    }
+    use crate::test_rng::Rng;
 
     /// A random n-state system whose A has the eigenvalues `eigs` (pairs a ± bi given as (a, b),
     /// b = 0 for a real one) in a random basis.

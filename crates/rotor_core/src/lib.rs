@@ -34,6 +34,8 @@ pub mod model;
 pub mod models;
 pub mod place;
 pub mod riccati;
+#[cfg(test)]
+mod test_rng;
 
 pub use error::{Error, ModelError, Result};
 pub use model::{Batch, Model, ModelSpec, ParamSpec, Params, Tangent};

@@ -506,16 +506,7 @@ mod tests {
         FlapLagTorsion::new(&given(p), constraints).unwrap_err().to_string()
     }
 
-    /// A small deterministic generator (xorshift) for random test points in [-1, 1).
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        }
-    }
+    use crate::test_rng::Rng;
 
     fn rhs(m: &dyn Model, psi: f64, x: &[f64], th: &[f64]) -> Vec<f64> {
         let mut dx = vec![0.0; m.n_states()];

@@ -26,7 +26,9 @@ import numpy as np
 from . import _core
 from ._validate import positive_float, positive_int, vector
 from .errors import InputError, noting
-from .simulator import Simulator, advance, check_simulator
+from .results import jsonable
+from .riccati import observer_gain
+from .simulator import Simulator, advance, can_clone, can_save, check_simulator
 
 
 @dataclass
@@ -73,9 +75,7 @@ class Identification:
         return out
 
     def to_dict(self) -> dict:
-        from .results import _jsonable
-
-        return _jsonable({
+        return jsonable({
             "A": self.A, "B": self.B, "C": self.C, "D": self.D, "order": self.order,
             "singular_values": self.singular_values, "multipliers": self.multipliers,
             "prediction_error": self.prediction_error, "fit_residual": self.fit_residual,
@@ -112,8 +112,6 @@ def okid_era(u, w, observer_order: int, *, order=None, hankel_rows=None, hankel_
 def estimator_gain(A, C):
     """The observer gain L of the current estimator on the realization: eig(A − LCA) from the
     dual Riccati equation with unit weights (:func:`rotortrim.observer_gain`)."""
-    from .riccati import observer_gain
-
     return observer_gain(A, C).L
 
 
@@ -136,6 +134,15 @@ def _excitation(rng, m: int, periods: int, signal: str) -> np.ndarray:
     if signal == "uniform":
         return rng.uniform(-1.0, 1.0, (periods, m))
     raise InputError(f"signal must be 'prbs' or 'uniform', not {signal!r}")
+
+
+def _sizes(sim):
+    """(m, c, p, c + p) of a simulator; identification needs c + p ≥ 1 measured quantities."""
+    m, c, p_out = len(sim.control_names), len(sim.constraint_names), len(sim.output_names)
+    if c + p_out == 0:
+        raise InputError("identification needs measured quantities: the simulator has no "
+                         "constraints and no outputs")
+    return m, c, p_out, c + p_out
 
 
 def identify(sim, x0=None, controls0=None, *, periods: int | None = None,
@@ -189,11 +196,7 @@ def identify(sim, x0=None, controls0=None, *, periods: int | None = None,
     elif x0 is not None:
         raise InputError("x0 can be given only with a Model; a Simulator starts wherever it is")
     check_simulator(sim)
-    m, c, p_out = len(sim.control_names), len(sim.constraint_names), len(sim.output_names)
-    q = c + p_out
-    if q == 0:
-        raise InputError("identification needs measured quantities: the simulator has no "
-                         "constraints and no outputs")
+    m, c, p_out, q = _sizes(sim)
     theta0 = np.zeros(m) if controls0 is None else vector(controls0, m, "controls0")
     amplitude = positive_float(amplitude, "amplitude")
     p = default_observer_order(m, q) if observer_order is None else positive_int(
@@ -285,16 +288,10 @@ def identify_pulses(sim, controls0=None, *, amplitude: float = 1e-5, hankel: int
     Costs (m + 1)(2 hankel + 1) periods, plus the baseline one. ``prediction_error`` is the
     relative residual of that least-squares fit of the held run.
     """
-    from .simulator import can_save
-
     check_simulator(sim)
     if not can_save(sim):
         raise InputError("pulse identification needs a simulator with save() and restore(token)")
-    m, c, p_out = len(sim.control_names), len(sim.constraint_names), len(sim.output_names)
-    q = c + p_out
-    if q == 0:
-        raise InputError("identification needs measured quantities: the simulator has no "
-                         "constraints and no outputs")
+    m, c, p_out, q = _sizes(sim)
     theta0 = np.zeros(m) if controls0 is None else vector(controls0, m, "controls0")
     amplitude = positive_float(amplitude, "amplitude")
     hankel = positive_int(hankel, "hankel")
@@ -411,8 +408,6 @@ def step_responses(sim, controls, *, horizon: int = 30, moves: int = 2,
     StepResponses
     """
     from concurrent.futures import ThreadPoolExecutor
-
-    from .simulator import can_clone, can_save
 
     check_simulator(sim)
     if not can_save(sim):

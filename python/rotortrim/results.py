@@ -11,7 +11,8 @@ import numpy as np
 from .floquet import FloquetResult
 
 
-def _jsonable(v: Any):
+def jsonable(v: Any):
+    """Arrays, NumPy scalars and complex arrays (as [re, im] pairs) as JSON-ready values."""
     if isinstance(v, np.ndarray):
         if np.iscomplexobj(v):
             return [[float(z.real), float(z.imag)] for z in v.ravel()]
@@ -19,9 +20,9 @@ def _jsonable(v: Any):
     if isinstance(v, (np.floating, np.integer)):
         return v.item()
     if isinstance(v, dict):
-        return {k: _jsonable(x) for k, x in v.items()}
+        return {k: jsonable(x) for k, x in v.items()}
     if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
+        return [jsonable(x) for x in v]
     return v
 
 
@@ -154,7 +155,7 @@ class TrimResult:
         if matrices:
             d["discrete_model"] = _matrices(self)
         d.update(self.extra)
-        return _jsonable(d)
+        return jsonable(d)
 
     def save_matrices(self, path) -> None:
         """The discrete model's matrices A, B, G, L (those that exist) as a NumPy ``.npz``."""
@@ -253,7 +254,7 @@ class StabilizeResult:
         if matrices:
             d["discrete_model"] = _matrices(self)
         d.update(self.extra)
-        return _jsonable(d)
+        return jsonable(d)
 
     def save_matrices(self, path) -> None:
         """The matrices Φ, Γ, G, L (those that exist) as a NumPy ``.npz``."""

@@ -1,5 +1,6 @@
 """Where the cases run: in this process, on a local process pool, or on a Dask cluster. Each
-backend has ``submit(*case) -> future``, ``wait_first(futures) -> done set``, ``close()``,
+backend has ``submit(run, *case) -> future`` (``run(*case)``: the source's case function, e.g.
+:func:`rotortrim.sweep.tasks.run_case`), ``wait_first(futures) -> done set``, ``close()``,
 ``threads`` (the Jacobian threads each case sets, None: leave them) and ``workers``."""
 
 from __future__ import annotations
@@ -12,8 +13,6 @@ import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-
-from .tasks import run_case
 
 BACKENDS = ("local", "dask")
 
@@ -46,9 +45,9 @@ class Serial:
     threads = None
     workers = 1
 
-    def submit(self, *args):
+    def submit(self, run, *args):
         f: Future = Future()
-        f.set_result(run_case(*args))
+        f.set_result(run(*args))
         return f
 
     @staticmethod
@@ -73,13 +72,13 @@ class LocalPool:
         self.ex = ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx,
                                       initializer=_worker_init, initargs=(os.getpid(),))
 
-    def submit(self, *args):
+    def submit(self, run, *args):
         try:
-            return self.ex.submit(run_case, *args)
+            return self.ex.submit(run, *args)
         except BrokenProcessPool:
             self.ex.shutdown(wait=False, cancel_futures=True)
             self._new()
-            return self.ex.submit(run_case, *args)
+            return self.ex.submit(run, *args)
 
     @staticmethod
     def wait_first(pending):
@@ -115,8 +114,8 @@ class Dask:
             self.threads = 1
         self.workers = len(self.client.scheduler_info().get("workers", {})) or (workers or 1)
 
-    def submit(self, *args):
-        return self.client.submit(run_case, *args, pure=False)
+    def submit(self, run, *args):
+        return self.client.submit(run, *args, pure=False)
 
     def wait_first(self, pending):
         return set(self._wait(list(pending), return_when="FIRST_COMPLETED").done)
@@ -129,9 +128,18 @@ class Dask:
                 self.cluster.close()
 
 
+def pool_size(backend: str, workers: int | None, cases: int) -> int:
+    """The worker processes of a local pool for ``cases`` cases (0: none, the cases run in this
+    process or on Dask)."""
+    if backend == "dask":
+        return 0
+    n = max(1, min(workers or cpu_count(), cases))
+    return 0 if n == 1 else n
+
+
 def make_backend(backend: str, scheduler, workers: int | None, cases: int):
     """The backend for ``backend`` ("local": Serial for one worker, else LocalPool; "dask")."""
     if backend == "dask":
         return Dask(scheduler, workers)
-    n = max(1, min(workers or cpu_count(), cases))
-    return Serial() if n == 1 else LocalPool(n)
+    n = pool_size(backend, workers, cases)
+    return LocalPool(n) if n else Serial()

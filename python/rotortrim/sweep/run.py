@@ -9,17 +9,34 @@ import time
 from typing import Any
 
 from ..errors import InputError
-from .backends import BACKENDS, make_backend
-from .grid import chains, check_ranges, model_info, model_spec, normalize_grid
+from ..model import Model
+from .backends import BACKENDS, make_backend, pool_size
+from .grid import chains
 from .progress import RichProgress, make_progress
+from .simulators import SimulatorSource
 from .store import SweepStore, file_format, package_version, row_key
 from .table import SweepResult
-from .tasks import TASKS, check_options, columns, one_line, probe, settings
+from .tasks import TASKS, ModelSource, one_line
 
 
 def failed(row: dict) -> bool:
     """A case that raised an error or did not converge."""
     return bool(row.get("error")) or not row.get("converged")
+
+
+def source_of(model, grid: dict, task: str, options: dict):
+    """What is swept: a built-in model (:class:`~rotortrim.sweep.tasks.ModelSource`) or a
+    factory of Simulators (:class:`~rotortrim.sweep.simulators.SimulatorSource`)."""
+    if isinstance(model, (str, Model)):
+        return ModelSource(model, grid, task, options)
+    if hasattr(model, "advance"):
+        raise InputError(f"a sweep of a Simulator needs a factory(**params) -> Simulator that "
+                         f"builds one per case, not one {type(model).__name__} (its hidden state "
+                         "cannot be reset or sent to a worker)")
+    if callable(model):
+        return SimulatorSource(model, grid, task, options)
+    raise TypeError(f"expected a model name, a rotortrim Model or a factory(**params) -> "
+                    f"Simulator; found {type(model).__name__}")
 
 
 def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
@@ -105,27 +122,18 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
                          "pass out=")
     if out is not None:
         file_format(out)
-    name, variant, fixed = model_spec(model)
-    info = model_info(name)
-    valid = [p.name for p in info.parameters]
-    grid = normalize_grid(grid, valid)
-    check_ranges(grid, info)
+    source = source_of(model, grid, task, task_options)
+    grid, fixed = source.grid, source.fixed
     swept = list(grid)
-    fixed = {k: v for k, v in fixed.items() if k not in grid}
     axis_name = continuation or swept[0]
     if axis_name not in grid:
         raise InputError(f"continuation parameter {axis_name!r} is not in the grid")
-    if task in ("trim", "stabilize"):
-        first = probe(name, variant, fixed, grid)
-        if task == "trim" and first is not None and first.n_constraints == 0:
-            raise InputError(f"model '{name}' has no trim constraints: use task='floquet' or "
-                             "'stabilize'")
-    check_options(task, task_options)
-    cols = columns(name, variant, fixed, grid, task, compare_cold)
+    cols = source.columns(compare_cold)
 
     # the cases
     shape = [len(v) for v in grid.values()]
     index = list(itertools.product(*[range(n) for n in shape]))
+    source.check_transport(backend, pool_size(backend, workers, len(index)))
 
     def params_of(idx):
         return {**fixed, **{p: grid[p][i] for p, i in zip(swept, idx)}}
@@ -137,8 +145,7 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
     done: dict[tuple, dict] = {}
     store = None
     if out is not None:
-        store = SweepStore(out, cols, settings(name, variant, task, task_options,
-                                               package_version()),
+        store = SweepStore(out, cols, source.settings(package_version()),
                            resume=resume or retry_failed)
         try:
             for r in store.rows:
@@ -164,13 +171,13 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
             store.close()
         raise
     n_workers = runner.workers
-    chain_list = chains(shape, swept.index(axis_name), warm_start and task != "stabilize",
+    chain_list = chains(shape, swept.index(axis_name), warm_start and source.warm_starts,
                         n_workers)
 
     results: dict[tuple, dict] = {}
     stats = {"periods": 0, "warm_cases": 0, "cold_periods": 0, "warm_periods": 0,
              "failed": 0, "computed": 0}
-    report = make_progress(progress, f"sweep {name} ({task})", len(index), skipped)
+    report = make_progress(progress, f"sweep {source.label} ({task})", len(index), skipped)
     finished = skipped
 
     def next_case(chain_state):
@@ -188,8 +195,8 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
         if idx is None:
             return
         params = params_of(idx)
-        fut = runner.submit(name, variant, params, task, dict(task_options),
-                            chain_state["warm"], compare_cold, runner.threads)
+        fut = runner.submit(source.run, *source.case(params, chain_state["warm"],
+                                                     compare_cold, runner.threads))
         pending[fut] = {"chain": chain_state, "idx": idx, "params": params}
 
     try:

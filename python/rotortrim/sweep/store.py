@@ -41,7 +41,7 @@ PARQUET_KEY = b"rotortrim-sweep"
 FORMATS = (".csv", ".parquet")
 
 #: Integer columns (for the Parquet schema); the rest of the non-text columns are floats.
-_INT_COLUMNS = {"iterations", "periods", "cold_periods"}
+_INT_COLUMNS = {"iterations", "periods", "cold_periods", "periods_identify", "order"}
 
 
 class SweepFileLocked(RotortrimError, OSError):

@@ -1,6 +1,8 @@
-"""What runs at one grid point: the model rebuilt from its name and parameters, then a trim, a
-Floquet analysis or a stabilization, reduced to one row of the table; and the warm state a
-chain's next case starts from."""
+"""What runs at one grid point of a built-in model: the model rebuilt from its name and
+parameters, then a trim, a Floquet analysis or a stabilization, reduced to one row of the table;
+the warm state a chain's next case starts from; and :class:`ModelSource`, what the driver needs
+of such a sweep (its grid, columns, settings and case arguments). The same for a Simulator
+factory: :mod:`rotortrim.sweep.simulators`."""
 
 from __future__ import annotations
 
@@ -16,6 +18,7 @@ from ..errors import InputError, TrimNotConverged
 from ..floquet import floquet_of_monodromy, shoot_orbit
 from ..jacobian import jacobian_full, periods_per_jacobian, set_threads
 from ..stabilize import stabilize
+from .grid import check_ranges, model_info, model_spec, normalize_grid
 
 TASKS = ("trim", "floquet", "stabilize")
 
@@ -188,11 +191,12 @@ def check_options(task: str, options: dict) -> None:
                          f"{', '.join(sorted(valid))}")
 
 
-def _jsonable(v):
+def as_json(v):
+    """A task option as JSON (arrays as lists, anything else unknown by its ``repr``)."""
     if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
+        return {str(k): as_json(x) for k, x in v.items()}
     if isinstance(v, (list, tuple, np.ndarray)):
-        return [_jsonable(x) for x in np.asarray(v, dtype=object).tolist()]
+        return [as_json(x) for x in np.asarray(v, dtype=object).tolist()]
     if isinstance(v, np.generic):
         return v.item()
     if v is None or isinstance(v, (bool, int, float, str)):
@@ -212,7 +216,7 @@ def settings(name: str, variant: str, task: str, options: dict, version: str) ->
                   if k not in ("model", "progress")}
     values.update(options)
     return {"rotortrim": version, "model": name, "constraints": variant, "task": task,
-            "options": _jsonable(values)}
+            "options": as_json(values)}
 
 
 def probe(name, variant, fixed, grid):
@@ -243,3 +247,54 @@ def columns(name, variant, fixed, grid, task, compare_cold) -> list[str]:
     cols += ["iterations", "periods"] + (["cold_periods"] if compare_cold else [])
     cols += ["start", "seconds", "error"]
     return cols
+
+
+class ModelSource:
+    """A sweep of a built-in model, as the driver sees it: the checked grid, the fixed
+    parameters, the table's columns, the settings recorded in the file and the arguments of
+    each case (:func:`run_case`, run where the backend puts it, by model name and parameters).
+
+    Parameters
+    ----------
+    model : str or Model
+        A built-in model's name, or a built-in model whose non-default parameters stay fixed.
+    grid : dict
+        Parameter name → values (checked against the model's parameter table).
+    task : {"trim", "floquet", "stabilize"}
+    options : dict
+        The task's options (an unknown one is refused here).
+    """
+
+    run = staticmethod(run_case)
+
+    def __init__(self, model, grid: dict, task: str, options: dict):
+        name, variant, fixed = model_spec(model)
+        info = model_info(name)
+        self.grid = normalize_grid(grid, [p.name for p in info.parameters])
+        check_ranges(self.grid, info)
+        self.name, self.variant, self.task = name, variant, task
+        self.label = name
+        self.fixed = {k: v for k, v in fixed.items() if k not in self.grid}
+        #: whether a chain's next case starts from its predecessor (not for "stabilize")
+        self.warm_starts = task != "stabilize"
+        if task in ("trim", "stabilize"):
+            first = probe(name, variant, self.fixed, self.grid)
+            if task == "trim" and first is not None and first.n_constraints == 0:
+                raise InputError(f"model '{name}' has no trim constraints: use task='floquet' "
+                                 "or 'stabilize'")
+        check_options(task, options)
+        self.options = dict(options)
+
+    def columns(self, compare_cold: bool) -> list[str]:
+        return columns(self.name, self.variant, self.fixed, self.grid, self.task, compare_cold)
+
+    def settings(self, version: str) -> dict:
+        return settings(self.name, self.variant, self.task, self.options, version)
+
+    def check_transport(self, backend: str, pool_workers: int) -> None:
+        """Cases travel as the model's name and parameters: always possible."""
+
+    def case(self, params: dict, warm, compare_cold: bool, threads) -> tuple:
+        """The arguments of :func:`run_case` for the case at ``params``."""
+        return (self.name, self.variant, params, self.task, dict(self.options), warm,
+                compare_cold, threads)

@@ -24,6 +24,7 @@ from .errors import (
     RiccatiError,
     RotortrimError,
     SimulationDiverged,
+    StabilizationFailed,
     TrimNotConverged,
 )
 from .floquet import FloquetResult, floquet, floquet_of_monodromy, periodic_orbit
@@ -44,6 +45,6 @@ __all__ = [
     "dare", "dlqr", "observer_gain", "place", "LQR", "period_map", "trajectory", "jacobian",
     "discrete_model", "monodromy", "set_threads", "TrimResult", "StabilizeResult", "FloquetResult",
     "RotortrimError", "InputError", "DimensionError", "ParameterError", "LinearAlgebraError",
-    "RiccatiError", "SimulationDiverged", "TrimNotConverged", "sweep", "SweepResult",
+    "RiccatiError", "SimulationDiverged", "TrimNotConverged", "StabilizationFailed", "sweep", "SweepResult",
     "read_sweep", "Simulator", "identify", "Identification", "trim_black_box",
 ]

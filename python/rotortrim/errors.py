@@ -11,6 +11,7 @@ class                      raised when                                 also a
 ``RiccatiError``           no stabilizing DARE solution                ``numpy.linalg.LinAlgError``
 ``SimulationDiverged``     a state became non-finite or left its bound ``FloatingPointError``
 ``TrimNotConverged``       a trim ran out of periods (when asked)      ``RuntimeError``
+``StabilizationFailed``    a black-box loop's outputs keep growing     ``RuntimeError``
 =========================  ==========================================  ===========================
 """
 
@@ -51,6 +52,16 @@ class SimulationDiverged(RotortrimError, FloatingPointError):
 
     When raised by a trim or a stabilization, ``.result`` holds the history up to the period
     that diverged (nothing computed is lost)."""
+
+    def __init__(self, message: str, result=None):
+        super().__init__(message)
+        self.result = result
+
+
+class StabilizationFailed(RotortrimError, RuntimeError):
+    """A stabilization from outputs could not hold the system: its measured increments keep
+    growing after the re-identifications (a growing mode the controls do not reach, or one the
+    realization misses); ``.result`` holds the history."""
 
     def __init__(self, message: str, result=None):
         super().__init__(message)
@@ -99,4 +110,5 @@ __all__ = [
     "RiccatiError",
     "SimulationDiverged",
     "TrimNotConverged",
+    "StabilizationFailed",
 ]

@@ -23,6 +23,8 @@ subclassing :class:`Simulator` only adds the documentation, the adapters and
                           simulation to a saved point (FMI's get/set FMU state)
 ``clone()``               optional: an independent copy in the current state (experiments
                           from one saved state then run in parallel threads)
+``output_scales``,        optional: reference magnitudes of the outputs (p,) and controls (m,)
+``control_scales``        for the unit weights of :func:`rotortrim.stabilize` on a simulator
 ========================  ===================================================================
 
 A black box must be *repeatable* (the same controls from the same point give the same g and y)
@@ -114,6 +116,11 @@ class ModelSimulator(Simulator):
                                  f"outputs are state names: {', '.join(names)}")
         self._index = [names.index(s) for s in outputs]
         self.output_names = outputs
+        # reference magnitudes for designs on the outputs (None where the model declares none)
+        scales = self.model.state_scales
+        self.output_scales = (None if scales is None
+                              else np.asarray(scales, dtype=float)[self._index].copy())
+        self.control_scales = self.model.control_scales
         self.control_names = self.model.control_names
         self.constraint_names = self.model.constraint_names
         self.targets = np.asarray(self.model.targets, dtype=float)

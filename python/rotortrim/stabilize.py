@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._validate import positive_float, positive_int, vector
+from .blackbox_stabilize import stabilize_black_box
 from .discrete import discrete_model, state_model
 from .errors import InputError, SimulationDiverged, noting
 from .jacobian import check_difference, jacobian_full
@@ -94,7 +95,7 @@ def design_weights(model, Q, R, state_scale, control_scale):
 def stabilize(model, *, measure=None, x0=None, periods=None, control=True, controls0=None,
               Q=None, R=None, state_scale=None, control_scale=None, observer="current",
               observer_Q=None, observer_R=None, tol=1e-8, steps_per_period=None,
-              samples_per_period=1, difference="auto", hold=None,
+              samples_per_period=1, difference="auto", hold=None, black_box=None,
               progress=None) -> StabilizeResult:
     """Fly a system with no trim constraints to a periodic solution by discrete feedback.
 
@@ -105,7 +106,13 @@ def stabilize(model, *, measure=None, x0=None, periods=None, control=True, contr
 
     Parameters
     ----------
-    model : Model or str
+    model : Model, str or Simulator
+        A :class:`~rotortrim.simulator.Simulator` (a simulation whose states are hidden) is
+        stabilized from its outputs by
+        :func:`rotortrim.blackbox_stabilize.stabilize_black_box`: ``periods`` (default 300),
+        ``controls0``, ``tol``, ``state_scale`` (taken as the output scale), ``control_scale``
+        and ``progress`` pass to it, ``black_box`` passes its other options; the options that
+        need the state (``measure``, ``x0``, ``hold``, ``Q``, ``R``, ``observer``, …) are refused.
     measure : None, "all", list of state names, or (p, n) array
         e.g. ``["pitch", "roll"]``.
     x0 : array (n,) or dict {state name: value}, optional
@@ -138,6 +145,26 @@ def stabilize(model, *, measure=None, x0=None, periods=None, control=True, contr
         be reached. The means are taken as measured (they come from the held quantities over the
         period). Default None: the paper's Z = Δx.
     """
+    if hasattr(model, "advance"):  # a Simulator: its states are hidden, identify from outputs
+        state_only = {"measure": measure, "x0": x0, "hold": hold, "Q": Q, "R": R,
+                      "observer_Q": observer_Q, "observer_R": observer_R,
+                      "steps_per_period": steps_per_period}
+        given = [k for k, v in state_only.items() if v is not None]
+        given += [k for k, v, d in (("control", control, True), ("observer", observer, "current"),
+                                    ("samples_per_period", samples_per_period, 1),
+                                    ("difference", difference, "auto")) if v != d]
+        if given:
+            raise InputError(f"{', '.join(given)} need(s) the model's state: a Simulator shows "
+                             "only its outputs (pass black-box options in black_box={...})")
+        opts = dict(black_box or {})
+        if state_scale is not None:
+            opts.setdefault("output_scale", state_scale)
+        if control_scale is not None:
+            opts.setdefault("control_scale", control_scale)
+        return stabilize_black_box(model, controls0, periods=300 if periods is None else periods,
+                                   tol=tol, progress=progress, **opts)
+    if black_box is not None:
+        raise InputError("black_box options are for a Simulator; this is a Model")
     model = as_model(model)
     n, m = model.n_states, model.n_controls
     if m == 0:

@@ -57,3 +57,14 @@ def outcome(call, *args, **kwargs):
 
 def square(n_strategy=st.integers(0, 5), elements=mixed_float):
     return n_strategy.flatmap(lambda n: hnp.arrays(np.float64, (n, n), elements=elements))
+
+
+def flap_blade(mu: float = 0.3, gamma: float | None = None):
+    """The flap model at advance ratio ``mu`` (and Lock number ``gamma``) as a black box that
+    shows its trim errors alone: a top-level Simulator factory, so that it pickles to a sweep's
+    worker processes."""
+    import rotortrim
+
+    extra = {} if gamma is None else {"gamma": gamma}
+    return rotortrim.Simulator.from_model(rotortrim.models.get("flap", mu=mu, **extra),
+                                          outputs=[])

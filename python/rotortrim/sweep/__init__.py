@@ -13,25 +13,34 @@ module                    holds
 ========================  ===================================================================
 ``grid``                  the swept model and its fixed parameters, the grid, ``--grid`` and
                           ``--set``, the chains of continuation
-``tasks``                 one case: the model rebuilt, trim / floquet / stabilize, its row
+``tasks``                 one case: the model rebuilt, trim / floquet / stabilize, its row;
+                          ``ModelSource``, what the driver needs of a model's sweep
+``simulators``            the same for a ``factory(**params) -> Simulator``: the simulator
+                          built per case, its black-box trim, its row; ``SimulatorSource``
 ``backends``              where cases run: this process, a process pool, a Dask cluster
 ``store``                 the sweep file: its lock, its settings, appended rows, resume,
                           Parquet, reading back
 ``table``                 :class:`SweepResult` and the text form of its values
 ``bands``                 the band maths (where a column exceeds a level), also for plots
 ``progress``              the progress bar
-``run``                   :func:`sweep`, the driver
+``run``                   :func:`sweep`, the driver (one loop for either source)
 ``commands``              ``rotortrim sweep`` and ``rotortrim plot-sweep``
 ========================  ===================================================================
 
 Design
 ------
+* **Sources.** What is swept is a *source*: a built-in model by name (``tasks.ModelSource``;
+  cases travel as the model's name and parameters) or a factory of Simulators
+  (``simulators.SimulatorSource``; cases travel with the factory). Each gives the driver the
+  checked grid, the fixed parameters, the columns, the settings for the file, its case
+  function and the case's arguments; the driver, the backends and the file are shared.
 * **Cases and chains.** The grid is the product of the swept values (first parameter slowest).
   With ``warm_start`` the cases are strung into *chains*, the lines of the grid along one
   parameter (``continuation``, default the first): each case of a chain starts from its
-  converged predecessor's controls and periodic orbit. Chains run in parallel, the cases of a
-  chain one after another; when there are fewer lines than workers, lines are cut into
-  contiguous segments so that every worker has one (each segment's first case starts cold).
+  converged predecessor's controls and periodic orbit (a Simulator's: its controls alone, as
+  ``controls0``). Chains run in parallel, the cases of a chain one after another; when there
+  are fewer lines than workers, lines are cut into contiguous segments so that every worker
+  has one (each segment's first case starts cold).
 * **Scheduling.** The driver in the calling process submits the first case of every chain and,
   as each case comes back, writes its row and submits the chain's next case with the warm
   state. The same loop serves the local process pool (``concurrent.futures``, ``spawn``

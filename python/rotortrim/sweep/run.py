@@ -48,12 +48,17 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
 
     Parameters
     ----------
-    model : str or Model
+    model : str, Model, or callable returning a Simulator
         A built-in model name, or a built-in :class:`Model` whose non-default parameters are kept
-        fixed (derived parameters are derived afresh at each point unless set explicitly).
+        fixed (derived parameters are derived afresh at each point unless set explicitly), or a
+        factory ``factory(**params) -> Simulator`` called at every grid point
+        (:mod:`rotortrim.sweep.simulators`): task "trim" only, by
+        :func:`rotortrim.blackbox.trim_black_box`, the warm state its converged controls. A
+        local pool of more than one worker needs a factory that pickles (a top-level function
+        of an importable module); ``workers=1`` and Dask (cloudpickle) take a lambda too.
     grid : dict
         Parameter name → sequence of values; several parameters give their product (the first
-        varies slowest in the table).
+        varies slowest in the table). For a factory: its keyword parameters.
     task : {"trim", "floquet", "stabilize"}
         "trim": :func:`rotortrim.trim` (the auto-pilot; ``task_options`` go to it) and the Floquet
         multipliers of the trimmed orbit. "floquet": the multipliers of the periodic orbit —
@@ -100,7 +105,10 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
         ``max_multiplier`` (largest |Λ|), ``damping_<group>`` (least damping −Re ln(Λ)/τ of the
         modes labelled flap, lag, pitch, roll, … in 1/time) and ``multiplier_<group>``,
         ``iterations``, ``periods`` (simulated periods, Jacobians included), ``start``
-        (cold/warm), ``seconds`` and ``error`` (None when fine).
+        (cold/warm), ``seconds`` and ``error`` (None when fine). For a factory: the parameters,
+        ``converged``, the controls, ``max_multiplier`` (largest |multiplier| of the last
+        identification), ``order``, ``iterations`` (flown periods), ``periods`` (identification
+        and flown), ``periods_identify``, ``start``, ``seconds``, ``error``.
 
     Notes
     -----

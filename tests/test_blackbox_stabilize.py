@@ -187,3 +187,14 @@ def test_bad_input_is_named():
     no_save.restore = None
     with pytest.raises(InputError):
         stabilize_black_box(no_save, identification="pulses")
+
+
+def test_the_docs_example_runs():
+    """The snippet of docs/black_box.md, "Stabilizing a black box", as a reader would paste it."""
+    text = (ROOT / "docs" / "black_box.md").read_text(encoding="utf-8")
+    section = text.split("## Stabilizing a black box", 1)[1]
+    code = section.split("```python\n", 1)[1].split("```", 1)[0]
+    ns: dict = {}
+    exec(compile(code, "docs/black_box.md", "exec"), ns)  # noqa: S102 - the docs example
+    res = ns["res"]
+    assert res.converged and res.periods_identify + res.periods < 200

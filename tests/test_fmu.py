@@ -219,3 +219,20 @@ def test_black_box_trim_of_the_fmu_matches_harmonic_balance(fmu_path, k_lambda):
     np.testing.assert_allclose(res.controls, hb.trim(k_lambda=k_lambda), atol=1e-6)
     python = trim_black_box(ex.DelayedInflowBlade(k_lambda), tol=1e-8)
     np.testing.assert_allclose(res.controls, python.controls, atol=1e-6)
+
+
+def test_black_box_stabilization_of_the_unstable_fmu_matches_the_python_blade(fmu_path):
+    """``rotortrim.stabilize(fmu)``: the unstable blade (k_λ = 0.8) held on a periodic orbit from
+    β alone (the constraint means measured, not held); the FMU and the Python blade give the
+    same loop to round-off, and the identified multiplier is the delay equation's."""
+    import rotortrim
+
+    with _fmu(fmu_path, 0.8, outputs=("beta",)) as fm:
+        res = rotortrim.stabilize(fm, tol=1e-11)
+    python = rotortrim.stabilize(ex.DelayedInflowBlade(0.8, outputs=("beta",)), tol=1e-11)
+    assert res.converged and python.converged
+    assert res.periods == python.periods
+    np.testing.assert_allclose(res.controls, python.controls, atol=1e-9)
+    lam = ex.discrete_multipliers(0.8)[0]
+    assert abs(lam) > 1.02
+    assert np.min(np.abs(res.identification.multipliers - lam)) < 1e-6

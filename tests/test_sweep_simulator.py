@@ -18,6 +18,7 @@ import rotortrim
 from _helpers import flap_blade
 from rotortrim import models
 from rotortrim.errors import InputError, ParameterError
+from rotortrim.simulator import ModelSimulator
 
 MU = [0.0, 0.1, 0.2, 0.3]
 #: The trim tolerance of the sweeps here: max|e| below it puts the controls within 1e-6 rad of
@@ -105,6 +106,10 @@ def test_a_two_parameter_sweep_and_a_failing_case_as_a_row(tmp_path):
         np.testing.assert_allclose([r["theta0"], r["theta_s"], r["theta_c"]], truth.controls,
                                    atol=1e-6)
     assert [r["start"] for r in res.rows if r["gamma"] == 6.0] == ["warm", "warm"]
+    # a point where the factory itself fails (μ = 1.5 is outside the flap model's range)
+    edge = rotortrim.sweep(flap_blade, {"mu": [0.1, 1.5]}, workers=1, tol=TOL)
+    assert edge.rows[0]["converged"] and not edge.rows[1]["converged"]
+    assert "parameter 'mu'" in edge.rows[1]["error"] and "range" in edge.rows[1]["error"]
     # retry_failed runs only the failed cases again
     again = rotortrim.sweep(flap_blade, {"gamma": [5.0, 0.0, 6.0], "mu": [0.1, 0.2]},
                             continuation="gamma", workers=1, out=out, tol=TOL, retry_failed=True)
@@ -179,9 +184,20 @@ def test_a_dask_local_cluster_runs_a_simulator_sweep(tmp_path):
     assert len(_data_rows(out)) == 2
 
 
-def test_a_lambda_runs_in_this_process():
+class FlapBox(ModelSimulator):
+    """A Simulator class is a factory too: ``FlapBox(mu=…)``."""
+
+    def __init__(self, mu: float):
+        super().__init__(models.get("flap", mu=mu), outputs=[])
+
+
+def test_a_lambda_or_a_simulator_class_runs_in_this_process():
     res = rotortrim.sweep(lambda mu: flap_blade(mu=mu), {"mu": MU[:2]}, workers=1, tol=TOL)
     _check_against_full_state(res)
+    res = rotortrim.sweep(FlapBox, {"mu": MU[:2]}, workers=1, tol=TOL)
+    _check_against_full_state(res)
+    with pytest.raises(ParameterError, match="accepts: mu$"):
+        rotortrim.sweep(FlapBox, {"gamma": [5.0]}, workers=1)
 
 
 # --------------------------------------------------------------------------------------------

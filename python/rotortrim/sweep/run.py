@@ -29,7 +29,7 @@ def source_of(model, grid: dict, task: str, options: dict):
     factory of Simulators (:class:`~rotortrim.sweep.simulators.SimulatorSource`)."""
     if isinstance(model, (str, Model)):
         return ModelSource(model, grid, task, options)
-    if hasattr(model, "advance"):
+    if hasattr(model, "advance") and not isinstance(model, type):  # a class is a factory
         raise InputError(f"a sweep of a Simulator needs a factory(**params) -> Simulator that "
                          f"builds one per case, not one {type(model).__name__} (its hidden state "
                          "cannot be reset or sent to a worker)")

@@ -236,3 +236,33 @@ def test_black_box_stabilization_of_the_unstable_fmu_matches_the_python_blade(fm
     lam = ex.discrete_multipliers(0.8)[0]
     assert abs(lam) > 1.02
     assert np.min(np.abs(res.identification.multipliers - lam)) < 1e-6
+
+
+def test_command_line_trims_and_stabilizes_the_fmu(fmu_path, tmp_path, capsys):
+    """``rotortrim fmu``: the trim from the constraint means alone equals the harmonic-balance
+    trim; the stabilization of the unstable blade from β converges; the JSON is written; bad
+    input is exit status 2 with the cause named."""
+    import json
+
+    from rotortrim.cli import main
+
+    base = [str(fmu_path), "--controls", ",".join(CONTROLS), "--period", repr(2 * math.pi),
+            "--set", "steps_per_period=256", "--quiet"]
+    out = tmp_path / "trim.json"
+    rc = main(["fmu"] + base + ["--constraints", ",".join(CONSTRAINTS), "--targets",
+                                ",".join(repr(float(t)) for t in ex.TARGETS), "--set",
+                                "k_lambda=0.5", "--tol", "1e-8", "--json", str(out)])
+    assert rc == 0
+    d = json.loads(out.read_text())
+    assert d["converged"]
+    np.testing.assert_allclose(d["controls"], hb.trim(k_lambda=0.5), atol=1e-6)
+    assert "periods identifying" in capsys.readouterr().out
+    out2 = tmp_path / "stab.json"
+    rc = main(["fmu"] + base + ["--task", "stabilize", "--outputs", "beta", "--set",
+                                "k_lambda=0.8", "--json", str(out2)])
+    assert rc == 0 and json.loads(out2.read_text())["converged"]
+    assert "UNSTABLE without the loop" in capsys.readouterr().out
+    assert main(["fmu"] + base + ["--task", "trim"]) == 2
+    assert "needs --constraints" in capsys.readouterr().err
+    assert main(["fmu"] + base + ["--outputs", "nonesuch", "--task", "stabilize"]) == 2
+    assert "nonesuch" in capsys.readouterr().err

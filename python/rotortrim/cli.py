@@ -18,6 +18,7 @@ import numpy as np
 from . import models as _models
 from ._validate import positive_int
 from .autopilot import trim
+from .cli_fmu import cmd_fmu as run_fmu
 from .cli_parser import build_parser
 from .errors import (
     EXIT_BAD_INPUT,
@@ -346,7 +347,11 @@ def cmd_stabilize(args):
     return 0
 
 
-COMMANDS = {"models": cmd_models, "trim": cmd_trim, "floquet": cmd_floquet,
+def cmd_fmu(args):
+    return run_fmu(args, _prepare, _Progress)
+
+
+COMMANDS = {"fmu": cmd_fmu, "models": cmd_models, "trim": cmd_trim, "floquet": cmd_floquet,
             "stabilize": cmd_stabilize, "sweep": cmd_sweep,
             "plot-sweep": cmd_plot_sweep}
 

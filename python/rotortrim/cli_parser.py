@@ -6,6 +6,7 @@ import argparse
 from importlib.metadata import version
 
 from .autopilot import STRATEGIES
+from .cli_fmu import add_parser as add_fmu_parser
 from .errors import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_FILE, EXIT_INTERRUPTED, EXIT_NOT_CONVERGED
 
 #: What ``rotortrim --help`` says the tool does.
@@ -152,6 +153,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "the first)")
     ps.add_argument("--out", default=None, metavar="PNG", help="the figure (default: FILE with "
                     ".png)")
+
+    add_fmu_parser(sub, _sub)
 
     pp = _sub(sub, "paper", "reproduce the paper's cases and figures")
     pp.add_argument("--out", default="paper-out", help="output directory (created)")

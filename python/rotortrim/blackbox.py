@@ -63,7 +63,7 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                    reidentify_from: str = "experiment", method: str = "okid",
                    reidentify_every: int | None = None, pulse_threshold: float = 1e-6,
                    horizon: int = 30, moves: int = 2, rate: float = 0.8,
-                   max_step: float | None = 0.03, workers: int = 1,
+                   max_step: float | None = 0.03, workers: int = 1, executor=None,
                    raise_on_failure: bool = False,
                    progress: Progress | None = None) -> BlackBoxTrimResult:
     """Trim a :class:`~rotortrim.simulator.Simulator` from its trim errors and outputs alone.
@@ -122,6 +122,10 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
         (default 0.8: period k of the horizon weighted α^−k), the trust region max|ΔΘ| per
         period (default 0.03, in the controls' units; None: none) and the threads of the
         experiments (default 1; more need ``sim.clone()``).
+    executor : concurrent.futures.Executor or dask.distributed.Client, optional
+        ``method="predictive"`` and ``"pulses"``: fly the runs of the experiments from a saved
+        state there, each shipped as the simulator pickled at that state (it must pickle, e.g.
+        an FMU that can serialize its state); see :mod:`rotortrim.experiments`.
 
     Returns
     -------
@@ -150,13 +154,14 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
         return trim_predictive(sim, controls0, tol=tol, max_periods=max_periods,
                                 amplitude=amplitude, horizon=horizon, moves=moves, rate=rate,
                                 max_step=max_step, workers=workers,
-                                raise_on_failure=raise_on_failure, progress=progress)
+                                raise_on_failure=raise_on_failure, progress=progress,
+                                executor=executor)
     if method == "pulses":
         if not isinstance(sim, Simulator) and x0 is not None:
             raise InputError("x0 can be given only with a Model")
         ident = identify_pulses(sim, controls0=controls0, amplitude=amplitude,
                                 hankel=observer_order or 3, order=order,
-                                threshold=pulse_threshold)
+                                threshold=pulse_threshold, executor=executor)
     else:
         ident = identify(sim, x0=x0, controls0=controls0, periods=periods, amplitude=amplitude,
                          order=order, observer_order=observer_order, held_out=held_out,
@@ -242,7 +247,8 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                 try:
                     new = identify_pulses(sim, controls0=theta, amplitude=amplitude,
                                           hankel=p_obs, order=order, threshold=pulse_threshold,
-                                          baseline=False, last=np.concatenate([e, y]))
+                                          baseline=False, last=np.concatenate([e, y]),
+                                          executor=executor)
                 except (InputError, LinearAlgebraError) as exc:
                     log.append({"period": k, "failed": str(exc)})
                     redone = max_reidentifications

@@ -26,9 +26,17 @@ import numpy as np
 from . import _core
 from ._validate import positive_float, positive_int, vector
 from .errors import InputError, noting
+from .experiments import (
+    Run,
+    StepResponses,
+    check_executor,
+    fly_runs,
+    measure_periods,
+    step_responses,
+)
 from .results import jsonable
 from .riccati import observer_gain
-from .simulator import Simulator, advance, can_clone, can_save, check_simulator
+from .simulator import Simulator, advance, can_save, check_simulator
 
 
 @dataclass
@@ -268,7 +276,7 @@ def era_markov(markov, alpha: int, beta: int, *, order=None, threshold: float = 
 
 def identify_pulses(sim, controls0=None, *, amplitude: float = 1e-5, hankel: int = 3,
                     order: int | None = None, threshold: float = 1e-6,
-                    baseline: bool = True, last=None) -> Identification:
+                    baseline: bool = True, last=None, executor=None) -> Identification:
     """Identify from pulse experiments that all start from one saved state (needs ``save`` and
     ``restore``).
 
@@ -287,6 +295,11 @@ def identify_pulses(sim, controls0=None, *, amplitude: float = 1e-5, hankel: int
 
     Costs (m + 1)(2 hankel + 1) periods, plus the baseline one. ``prediction_error`` is the
     relative residual of that least-squares fit of the held run.
+
+    With ``executor`` (a :class:`concurrent.futures.Executor` or a ``dask.distributed.Client``)
+    the m + 1 runs are flown there, each shipped as the simulator pickled at the saved state
+    (:func:`rotortrim.experiments.fly_runs`; the simulator must pickle with its state, an
+    InputError says so when it does not); the baseline period is flown here.
     """
     check_simulator(sim)
     if not can_save(sim):
@@ -296,16 +309,11 @@ def identify_pulses(sim, controls0=None, *, amplitude: float = 1e-5, hankel: int
     amplitude = positive_float(amplitude, "amplitude")
     hankel = positive_int(hankel, "hankel")
     threshold = positive_float(threshold, "threshold")
-    targets = np.asarray(sim.targets, dtype=float).reshape(-1)
+    check_executor(sim, executor)
     periods = 0
-
-    def measure(th, k):
-        g, y = advance(sim, th, k)
-        return np.concatenate([np.asarray(g, dtype=float) - targets, y])
-
     if baseline:
-        with noting("in the baseline period of the pulse identification"):
-            last = measure(theta0, 0)
+        last = measure_periods(sim, theta0, 0, 1, "in the baseline period of the pulse "
+                                                  "identification")[0]
         periods += 1
     elif last is None:
         raise InputError("identify_pulses without a baseline period needs last=[e; y] of the "
@@ -313,17 +321,20 @@ def identify_pulses(sim, controls0=None, *, amplitude: float = 1e-5, hankel: int
     last = np.asarray(last, dtype=float).reshape(-1)
     token = sim.save()
     N = 2 * hankel + 1
-    runs = []
+    plan = []
     for j in range(m + 1):
-        if j:
-            sim.restore(token)
         th = theta0.copy()
         if j:
             th[j - 1] += amplitude
-        with noting(f"in pulse run {j} of the identification (controls {th})"):
-            runs.append(np.array([measure(th, k) for k in range(N)]))
-        periods += N
-    sim.restore(token)
+        # in turn, the held run (j = 0) flies on from the save with no restore; on an
+        # executor every run is shipped pickled right after a restore
+        plan.append(Run(token if j or executor is not None else None, th, 0, N,
+                        f"in pulse run {j} of the identification (controls {th})"))
+    try:
+        runs = fly_runs(sim, plan, executor=executor)
+    finally:
+        sim.restore(token)
+    periods += N * (m + 1)
     held = runs[0]
     markov = []
     for k in range(N):
@@ -355,116 +366,8 @@ def identify_pulses(sim, controls0=None, *, amplitude: float = 1e-5, hankel: int
     )
 
 
-@dataclass
-class StepResponses:
-    """What :func:`step_responses` measured from one saved state.
-
-    ``free[k]`` (N × q) is the measurement [e_k; y_k] of period k with the controls held at
-    ``controls`` (e = g − d, y the outputs at the period's end), k = 0 … N − 1 from the saved
-    point; ``steps[j, k]`` (M × N × q × m) is ∂[e_k; y_k]/∂Θ for the controls stepped at
-    period j and held there (zero for k < j), by one-sided differences of ``amplitude``.
-    ``periods`` periods were simulated (N + m Σ_j (N − j)).
-    """
-
-    controls: np.ndarray
-    free: np.ndarray
-    steps: np.ndarray
-    amplitude: float
-    periods: int
-
-
-def step_responses(sim, controls, *, horizon: int = 30, moves: int = 2,
-                   amplitude: float = 1e-6, workers: int = 1) -> StepResponses:
-    """Measure the free response and the control step responses of ``sim`` from where it is,
-    over ``horizon`` periods, with save/restore; the simulator is restored afterwards.
-
-    The held run (controls at ``controls``) is flown first, saving the state before each of
-    its periods; then, for each move time j < ``moves`` and each control i, a run restored to
-    the state saved before period j flies the rest of the horizon with control i held
-    ``amplitude`` higher. Its difference from the held run, divided by the amplitude, is the
-    response to a control step at period j *along the actual trajectory*: exact to first order
-    in the amplitude even when the trajectory is a growing transient whose linearization
-    changes from period to period (no time-invariant model is assumed, so none can be wrong).
-
-    Parameters
-    ----------
-    sim : Simulator
-        With ``save``/``restore``; with ``clone()`` too when ``workers`` > 1.
-    controls : array (m,)
-        The controls held (the simulator's units, rad for the blade models).
-    horizon : int
-        N, periods per run (default 30).
-    moves : int
-        M ≤ N, the move times j = 0 … M − 1 (default 2).
-    amplitude : float
-        The step, in the controls' units (default 1e-6 rad).
-    workers : int
-        With ``workers`` > 1 and a ``clone()`` method, the m·M stepped runs run in that many
-        threads, each on its own clone (the built-in models release the GIL while they
-        integrate); default 1 (sequential, on ``sim`` itself).
-
-    Returns
-    -------
-    StepResponses
-    """
-    from concurrent.futures import ThreadPoolExecutor
-
-    check_simulator(sim)
-    if not can_save(sim):
-        raise InputError("step responses need a simulator with save() and restore(token)")
-    m, c, p_out = len(sim.control_names), len(sim.constraint_names), len(sim.output_names)
-    q = c + p_out
-    theta = vector(controls, m, "controls")
-    N = positive_int(horizon, "horizon")
-    M = positive_int(moves, "moves")
-    if M > N:
-        raise InputError(f"moves = {M} must not exceed horizon = {N}")
-    amplitude = positive_float(amplitude, "amplitude")
-    workers = positive_int(workers, "workers")
-    targets = np.asarray(sim.targets, dtype=float).reshape(-1)
-
-    def measure(s, th, k):
-        g, y = advance(s, th, k)
-        return np.concatenate([np.asarray(g, dtype=float) - targets, y])
-
-    tokens, free = [], np.zeros((N, q))
-    for k in range(N):
-        tokens.append(sim.save())
-        with noting(f"in period {k} of the held run of the step responses (controls {theta})"):
-            free[k] = measure(sim, theta, k)
-
-    def run(s, j, i):
-        th = theta.copy()
-        th[i] += amplitude
-        out = np.zeros((N - j, q))
-        with noting(f"in the run with control {i} stepped at period {j} (controls {th})"):
-            for k in range(j, N):
-                out[k - j] = measure(s, th, k)
-        return out
-
-    jobs = [(j, i) for j in range(M) for i in range(m)]
-    out = {}
-    if workers > 1 and can_clone(sim):
-        clones = []
-        try:
-            with ThreadPoolExecutor(max_workers=workers) as pool:
-                futures = {}
-                for j, i in jobs:
-                    sim.restore(tokens[j])
-                    clones.append(sim.clone())
-                    futures[(j, i)] = pool.submit(run, clones[-1], j, i)
-                out = {key: f.result() for key, f in futures.items()}
-        finally:
-            for s in clones:
-                if callable(getattr(s, "close", None)):
-                    s.close()
-    else:
-        for j, i in jobs:
-            sim.restore(tokens[j])
-            out[(j, i)] = run(sim, j, i)
-    sim.restore(tokens[0])
-    steps = np.zeros((M, N, q, m))
-    for (j, i), r in out.items():
-        steps[j, j:, :, i] = (r - free[j:]) / amplitude
-    return StepResponses(controls=theta.copy(), free=free, steps=steps, amplitude=amplitude,
-                         periods=N + m * sum(N - j for j in range(M)))
+__all__ = [
+    "Identification", "identify", "identify_pulses", "realize", "okid_era", "era_markov",
+    "estimator_gain", "run_estimator", "default_observer_order", "required_samples",
+    "StepResponses", "step_responses",
+]

@@ -9,7 +9,7 @@ import numpy as np
 
 from ._validate import positive_float
 from .errors import InputError, SimulationDiverged, TrimNotConverged, noting
-from .identify import step_responses
+from .experiments import step_responses
 from .results import BlackBoxTrimResult
 from .simulator import advance, can_save
 
@@ -21,7 +21,7 @@ def predictive_move(resp, *, rate: float = 0.8, last_output=None, n_constraints:
         Σ_k α^−2k (|e_k(δ)|² + |y_k(δ) − y_{k−1}(δ)|²) + ``regularization`` · Σ_j |δ_j|²,
 
     with [e_k; y_k](δ) = free_k + Σ_{j ≤ k} steps_{j,k} δ_j the first-order prediction of
-    :class:`rotortrim.identify.StepResponses` (δ_j a step of the controls at period j, held
+    :class:`rotortrim.experiments.StepResponses` (δ_j a step of the controls at period j, held
     after it) and α = ``rate``. Weighting period k by α^−k is the prescribed rate of
     :mod:`rotortrim.design` in a least-squares plan: a mode that the measurements see only
     weakly but that grows (the lag mode of an unstable rotor) weighs in as the horizon goes on,
@@ -54,17 +54,20 @@ def predictive_move(resp, *, rate: float = 0.8, last_output=None, n_constraints:
 
 
 def trim_predictive(sim, controls0, *, tol, max_periods, amplitude, horizon, moves, rate,
-                     max_step, workers, raise_on_failure, progress) -> BlackBoxTrimResult:
+                     max_step, workers, raise_on_failure, progress,
+                     executor=None) -> BlackBoxTrimResult:
     """The black-box loop of ``method="predictive"`` (receding horizon on measured step
     responses).
 
-    Before each flown period: :func:`rotortrim.identify.step_responses` from the current state
+    Before each flown period: :func:`rotortrim.experiments.step_responses` from the current state
     (N + m Σ_j (N − j) periods, the simulator restored afterwards); if the last flown period's
     trim errors (and output increments), those of the first three held periods and the planned
     first move max|δ_0| are all below ``tol``, the trim has converged (the controls hold the
     rotor on its orbit, measured and predicted, and the plan asks for no further move).
     Otherwise :func:`predictive_move` plans M moves; the first is scaled into the trust region
-    |ΔΘ|∞ ≤ ``max_step`` and flown.
+    |ΔΘ|∞ ≤ ``max_step`` and flown. The stepped runs go to ``workers`` threads on clones, or
+    to ``executor`` (a ``concurrent.futures.Executor`` or a ``dask.distributed.Client``; each
+    run shipped as the simulator pickled at its saved state), as in ``step_responses``.
     """
     from .design import _rate
 
@@ -89,7 +92,7 @@ def trim_predictive(sim, controls0, *, tol, max_periods, amplitude, horizon, mov
     for k in range(1, max_periods + 2):
         try:
             resp = step_responses(sim, theta, horizon=horizon, moves=moves, amplitude=amplitude,
-                                  workers=workers)
+                                  workers=workers, executor=executor)
         except SimulationDiverged as exc:
             exc.add_note(f"in the experiments before flown period {k} of the black-box trim")
             raise

@@ -120,6 +120,18 @@ def test_step_responses_and_pulses_on_a_dask_cluster_equal_the_sequential_ones(t
         np.testing.assert_array_equal(getattr(par, name), getattr(seq, name), err_msg=name)
 
 
+def test_pulse_trim_with_reidentification_on_a_dask_cluster_flies_the_same(threads_cluster):
+    """trim_black_box(method="pulses") hands the executor to its first identification and to
+    the re-identification (every 20 flown periods here): the same flight, period for period."""
+    seq = trim_black_box(_sim(), method="pulses", tol=1e-8, reidentify_every=20)
+    par = trim_black_box(_sim(), method="pulses", tol=1e-8, reidentify_every=20,
+                         executor=threads_cluster)
+    assert seq.converged and seq.reidentifications >= 1
+    assert par.reidentifications == seq.reidentifications
+    np.testing.assert_array_equal(par.control_history, seq.control_history)
+    np.testing.assert_array_equal(par.trim_errors, seq.trim_errors)
+
+
 def test_bad_executor_use_is_named():
     sim = _sim()
     with ThreadPoolExecutor(1) as ex:

@@ -68,3 +68,14 @@ def flap_blade(mu: float = 0.3, gamma: float | None = None):
     extra = {} if gamma is None else {"gamma": gamma}
     return rotortrim.Simulator.from_model(rotortrim.models.get("flap", mu=mu, **extra),
                                           outputs=[])
+
+
+def ground_resonance_box(Omega: float):
+    """The ground-resonance model at rotor speed ``Omega`` (rad/s) as a black box that shows the
+    hub's pitch and roll, started from the model's default disturbance: a top-level Simulator
+    factory for sweeps of the black-box stabilization."""
+    import rotortrim
+
+    gr = rotortrim.models.get("ground-resonance", Omega=Omega)
+    return rotortrim.Simulator.from_model(gr, outputs=["pitch", "roll"],
+                                          x0=gr.default_disturbance)

@@ -15,7 +15,7 @@ import re
 import numpy as np
 import pytest
 import rotortrim
-from _helpers import flap_blade
+from _helpers import flap_blade, ground_resonance_box
 from rotortrim import models
 from rotortrim.errors import InputError, ParameterError
 from rotortrim.simulator import ModelSimulator
@@ -225,9 +225,30 @@ def test_bad_simulator_sweeps_are_refused_up_front(tmp_path):
     assert not out.exists()
 
 
-def test_black_box_stabilize_in_a_sweep_is_refused_for_now():
-    with pytest.raises(InputError, match="stabilize.*not available for a Simulator"):
-        rotortrim.sweep(flap_blade, {"mu": MU}, task="stabilize", workers=1)
+def test_a_stabilize_sweep_finds_the_ground_resonance_band_and_closes_the_loop(tmp_path):
+    """Across the band (22.03 < Ω < 32.16 rad/s, one damper off) the identified multipliers are
+    the model's Floquet multipliers, and the black-box loop settles every case."""
+    omegas = [20.0, 26.0, 30.0]
+    out = tmp_path / "gr.csv"
+    res = rotortrim.sweep(ground_resonance_box, {"Omega": omegas}, task="stabilize",
+                          workers=1, out=out)
+    assert res.columns[:2] == ["Omega", "converged"]
+    assert {"closed_loop_radius", "observer_radius", "final_periodicity"} <= set(res.columns)
+    assert [r["start"] for r in res] == ["cold"] * 3  # no warm start for a stabilization
+    truth = rotortrim.sweep("ground-resonance", {"Omega": omegas}, task="floquet", workers=1)
+    for r, t in zip(res.rows, truth.rows):
+        assert r["converged"] and r["error"] is None, r
+        assert r["max_multiplier"] == pytest.approx(t["max_multiplier"], rel=1e-4)
+        assert r["closed_loop_radius"] < 1 and r["final_periodicity"] < 1e-8
+        assert r["periods"] == r["periods_identify"] + r["iterations"]
+    assert [r["max_multiplier"] > 1 for r in res] == [False, True, True]
+    settings = rotortrim.read_sweep(out).summary["settings"]
+    assert settings["task"] == "stabilize" and settings["options"]["identification"] == "okid"
+    with pytest.raises(InputError, match="unknown option.*relinearize"):
+        rotortrim.sweep(ground_resonance_box, {"Omega": omegas}, task="stabilize",
+                        relinearize=5)
+    with pytest.raises(InputError, match="no trim constraints"):
+        rotortrim.sweep(ground_resonance_box, {"Omega": omegas}, task="trim")
 
 
 # --------------------------------------------------------------------------------------------

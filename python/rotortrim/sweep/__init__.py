@@ -16,7 +16,8 @@ module                    holds
 ``tasks``                 one case: the model rebuilt, trim / floquet / stabilize, its row;
                           ``ModelSource``, what the driver needs of a model's sweep
 ``simulators``            the same for a ``factory(**params) -> Simulator``: the simulator
-                          built per case, its black-box trim, its row; ``SimulatorSource``
+                          built per case, its black-box trim or stabilization, its row;
+                          ``SimulatorSource``
 ``backends``              where cases run: this process, a process pool, a Dask cluster
 ``store``                 the sweep file: its lock, its settings, appended rows, resume,
                           Parquet, reading back

@@ -52,8 +52,9 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
         A built-in model name, or a built-in :class:`Model` whose non-default parameters are kept
         fixed (derived parameters are derived afresh at each point unless set explicitly), or a
         factory ``factory(**params) -> Simulator`` called at every grid point
-        (:mod:`rotortrim.sweep.simulators`): task "trim" only, by
-        :func:`rotortrim.blackbox.trim_black_box`, the warm state its converged controls. A
+        (:mod:`rotortrim.sweep.simulators`): task "trim" by
+        :func:`rotortrim.blackbox.trim_black_box` (the warm state its converged controls) or
+        "stabilize" by :func:`rotortrim.blackbox_stabilize.stabilize_black_box`. A
         local pool of more than one worker needs a factory that pickles (a top-level function
         of an importable module); ``workers=1`` and Dask (cloudpickle) take a lambda too.
     grid : dict
@@ -107,7 +108,8 @@ def sweep(model, grid: dict, *, task: str = "trim", warm_start: bool = True,
         ``iterations``, ``periods`` (simulated periods, Jacobians included), ``start``
         (cold/warm), ``seconds`` and ``error`` (None when fine). For a factory: the parameters,
         ``converged``, the controls, ``max_multiplier`` (largest |multiplier| of the last
-        identification), ``order``, ``iterations`` (flown periods), ``periods`` (identification
+        identification), ``order``, (stabilize: ``closed_loop_radius``, ``observer_radius``,
+        ``final_periodicity``), ``iterations`` (flown periods), ``periods`` (identification
         and flown), ``periods_identify``, ``start``, ``seconds``, ``error``.
 
     Notes

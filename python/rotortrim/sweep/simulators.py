@@ -1,10 +1,13 @@
 """Sweeps over Simulators: a ``factory(**params) -> Simulator`` called afresh at every grid point,
-the black-box trim of :func:`rotortrim.blackbox.trim_black_box` run on what it returns, and
+the black-box trim (:func:`rotortrim.blackbox.trim_black_box`) or stabilization
+(:func:`rotortrim.blackbox_stabilize.stabilize_black_box`) run on what it returns, and
 :class:`SimulatorSource`, what the driver needs of such a sweep (the grid checked against the
 factory's signature, the columns, the settings recorded in the file, the case arguments).
 
-A Simulator's state is hidden: a chain's warm state is the converged controls alone (passed as
-``controls0`` to the next case), and there is no periodic orbit to analyse (no "floquet" task).
+A Simulator's state is hidden: a chain's warm state is the converged controls of a trim alone
+(passed as ``controls0`` to the next case), and there is no periodic orbit to analyse (no
+"floquet" task; the identified multipliers stand in for the Floquet multipliers).
+
 The factory travels to the workers with each case: by reference (``pickle``) to a local process
 pool, so it must be a top-level function of an importable module there; by ``cloudpickle`` to
 Dask, which also sends a lambda or a function of ``__main__``.
@@ -22,20 +25,25 @@ from typing import Any
 import numpy as np
 
 from ..blackbox import trim_black_box
-from ..errors import InputError, ParameterError, TrimNotConverged
+from ..blackbox_stabilize import stabilize_black_box
+from ..errors import InputError, ParameterError
 from ..simulator import check_simulator
 from .grid import normalize_grid
 from .tasks import as_json, one_line
 
-#: The tasks of a Simulator sweep.
-TASKS = ("trim",)
+#: The task functions of a Simulator sweep.
+TASKS = {"trim": trim_black_box, "stabilize": stabilize_black_box}
 
-#: The options of trim_black_box that are not the sweep's to pass (``controls0`` is: the cold
-#: start of every chain).
+#: The parameters of the task functions that are not the sweep's to pass (``controls0`` is: the
+#: cold start of every chain).
 _NOT_OPTIONS = {"sim", "x0", "progress"}
 
-#: The result columns of a trim (besides the controls).
-TRIM_COLUMNS = ["max_multiplier", "order", "iterations", "periods", "periods_identify"]
+#: The result columns of each task (after the controls).
+RESULT_COLUMNS = {
+    "trim": ["max_multiplier", "order", "iterations", "periods", "periods_identify"],
+    "stabilize": ["max_multiplier", "order", "closed_loop_radius", "observer_radius",
+                  "final_periodicity", "iterations", "periods", "periods_identify"],
+}
 
 
 def factory_name(factory) -> str:
@@ -76,13 +84,9 @@ def _close(sim) -> None:
         close()
 
 
-def case_trim(sim, warm, opts):
-    """The black-box trim of one simulator; the identified multipliers of its last
-    identification. Returns (row, warm state or None)."""
-    o = dict(opts)
-    if warm is not None:
-        o["controls0"] = warm["controls"]
-    res = trim_black_box(sim, **o)
+def _common(sim, res) -> dict[str, Any]:
+    """The columns of a trim's or a stabilization's row: converged, the counts, the final
+    controls, the largest multiplier modulus and the order of the last identification."""
     row: dict[str, Any] = {"converged": bool(res.converged), "iterations": res.periods_flown,
                            "periods": res.periods_identify + res.periods_flown,
                            "periods_identify": res.periods_identify}
@@ -92,6 +96,17 @@ def case_trim(sim, warm, opts):
         mult = np.abs(np.asarray(ident.multipliers))
         row["max_multiplier"] = float(mult.max()) if mult.size else None
         row["order"] = int(ident.order)
+    return row
+
+
+def case_trim(sim, warm, opts):
+    """The black-box trim of one simulator; the identified multipliers of its last
+    identification. Returns (row, warm state or None)."""
+    o = dict(opts)
+    if warm is not None:
+        o["controls0"] = warm["controls"]
+    res = trim_black_box(sim, **o)
+    row = _common(sim, res)
     if not res.converged:
         final = res.error_level[-1] if len(res.error_level) else float("nan")
         row["error"] = (f"TrimNotConverged: no black-box trim to {res.tol:g} in "
@@ -100,7 +115,21 @@ def case_trim(sim, warm, opts):
     return row, {"controls": np.array(res.controls, dtype=float)}
 
 
-CASES = {"trim": case_trim}
+def case_stabilize(sim, warm, opts):
+    """The black-box stabilization of one simulator (no warm start: where a stabilization
+    settles is not a starting point for the next); the multipliers are the open loop's as
+    identified. Not settling within the periods is an outcome (converged False), not an
+    error."""
+    res = stabilize_black_box(sim, **opts)
+    row = _common(sim, res)
+    row.update(closed_loop_radius=float(res.spectral_radius_closed),
+               observer_radius=float(res.spectral_radius_observer),
+               final_periodicity=(float(res.periodicity[-1]) if len(res.periodicity)
+                                  else None))
+    return row, None
+
+
+CASES = {"trim": case_trim, "stabilize": case_stabilize}
 
 
 def run_simulator_case(factory, params: dict, task: str, opts: dict, warm, compare_cold: bool):
@@ -126,8 +155,9 @@ def run_simulator_case(factory, params: dict, task: str, opts: dict, warm, compa
                 _close(fresh)
             row["cold_periods"] = cold.get("periods")
     except Exception as exc:  # noqa: BLE001 - every failure becomes a row; the sweep goes on
-        res = getattr(exc, "result", None) if isinstance(exc, TrimNotConverged) else None
-        if res is not None and hasattr(res, "periods_flown"):
+        res = getattr(exc, "result", None)  # TrimNotConverged, SimulationDiverged, …
+        if res is not None and hasattr(res, "periods_flown") and hasattr(res,
+                                                                        "periods_identify"):
             row["periods"] = res.periods_identify + res.periods_flown
         row.update(converged=False, error=one_line(exc))
         state = None
@@ -141,10 +171,6 @@ def run_simulator_case(factory, params: dict, task: str, opts: dict, warm, compa
     return row, state
 
 
-def _task_function(task: str):
-    return trim_black_box
-
-
 class SimulatorSource:
     """A sweep of ``factory(**params) -> Simulator``, as the driver sees it.
 
@@ -156,17 +182,19 @@ class SimulatorSource:
     grid : dict
         Parameter name → values; the names must be keyword parameters of ``factory`` (any,
         when it takes ``**kwargs``).
-    task : {"trim"}
-        "trim": :func:`rotortrim.blackbox.trim_black_box` (``options`` go to it).
+    task : {"trim", "stabilize"}
+        "trim": :func:`rotortrim.blackbox.trim_black_box`; "stabilize":
+        :func:`rotortrim.blackbox_stabilize.stabilize_black_box` (``options`` go to it).
     options : dict
         The task's options (an unknown one is refused here).
 
     Raises
     ------
     InputError
-        Task "floquet" or "stabilize"; a factory parameter without default left out of the
-        grid; a factory that fails at every grid point or returns no Simulator; an unknown
-        option; a simulator without trim constraints.
+        Task "floquet"; a factory parameter without default left out of the grid; a factory
+        that fails at every grid point or returns no Simulator; an unknown option; for "trim" a
+        simulator without trim constraints, for "stabilize" one without outputs or
+        constraints.
     ParameterError
         Grid names that are not parameters of the factory (named, with the accepted ones).
     """
@@ -182,8 +210,7 @@ class SimulatorSource:
                              "max_multiplier column holds the identified multipliers) or sweep "
                              "the built-in model itself")
         if task not in TASKS:
-            raise InputError(f"task {task!r} is not available for a Simulator (black-box "
-                             f"stabilization is not in this sweep yet); tasks: "
+            raise InputError(f"task {task!r} is not available for a Simulator; tasks: "
                              f"{', '.join(TASKS)}")
         self.task = task
         accepted = factory_parameters(factory)
@@ -201,9 +228,8 @@ class SimulatorSource:
                              "which the grid does not give: add it to the grid, or give it a "
                              "default (functools.partial)")
         self.fixed: dict[str, float] = {}
-        self.warm_starts = True
-        fn = _task_function(task)
-        valid = set(inspect.signature(fn).parameters) - _NOT_OPTIONS
+        self.warm_starts = task == "trim"
+        valid = set(inspect.signature(TASKS[task]).parameters) - _NOT_OPTIONS
         unknown = sorted(set(options) - valid)
         if unknown:
             raise InputError(f"unknown option(s) for task {task!r} on a Simulator: "
@@ -225,7 +251,10 @@ class SimulatorSource:
                 check_simulator(sim)
                 if self.task == "trim" and not len(sim.constraint_names):
                     raise InputError(f"the simulator of {self.label} has no trim constraints: "
-                                     "nothing to trim")
+                                     "nothing to trim (task='stabilize' needs outputs only)")
+                if not len(sim.constraint_names) + len(sim.output_names):
+                    raise InputError(f"the simulator of {self.label} has no outputs and no "
+                                     "constraints: nothing to measure")
                 controls = list(sim.control_names)
             finally:
                 _close(sim)
@@ -238,22 +267,23 @@ class SimulatorSource:
         raise InputError(f"the factory {self.label} failed at {params}: {one_line(exc)}") from exc
 
     def _result_columns(self) -> list[str]:
-        return ["converged", *TRIM_COLUMNS, "cold_periods", "start", "seconds", "error"]
+        return ["converged", *RESULT_COLUMNS[self.task], "cold_periods", "start", "seconds",
+                "error"]
 
     def columns(self, compare_cold: bool) -> list[str]:
         """The swept parameters, ``converged``, the controls by name, ``max_multiplier`` (the
-        largest |multiplier| identified), ``order``, ``iterations`` (flown periods), ``periods``
-        (identification and flown: the cost), ``periods_identify``, [``cold_periods``],
-        ``start``, ``seconds``, ``error``."""
-        cols = list(self.grid) + ["converged"] + self.control_names + TRIM_COLUMNS
+        largest |multiplier| identified), ``order``, for "stabilize" ``closed_loop_radius``,
+        ``observer_radius`` and ``final_periodicity``, ``iterations`` (flown periods),
+        ``periods`` (identification and flown: the cost), ``periods_identify``,
+        [``cold_periods``], ``start``, ``seconds``, ``error``."""
+        cols = list(self.grid) + ["converged"] + self.control_names + RESULT_COLUMNS[self.task]
         cols += ["cold_periods"] if compare_cold else []
         return cols + ["start", "seconds", "error"]
 
     def settings(self, version: str) -> dict:
         """The factory (``module:qualname``, with the arguments a functools.partial binds), the
         task, every option with its default, the package version."""
-        fn = _task_function(self.task)
-        values = {k: p.default for k, p in inspect.signature(fn).parameters.items()
+        values = {k: p.default for k, p in inspect.signature(TASKS[self.task]).parameters.items()
                   if k not in _NOT_OPTIONS}
         values.update(self.options)
         out = {"rotortrim": version, "factory": self.label, "task": self.task,

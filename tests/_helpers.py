@@ -79,3 +79,17 @@ def ground_resonance_box(Omega: float):
     gr = rotortrim.models.get("ground-resonance", Omega=Omega)
     return rotortrim.Simulator.from_model(gr, outputs=["pitch", "roll"],
                                           x0=gr.default_disturbance)
+
+
+def fmu_blade(path, k_lambda: float = 0.5):
+    """The delayed-inflow blade FMU built from tests/fmu/ (at ``path``) with inflow gain
+    ``k_lambda``, trimmed from its three constraint means: a top-level Simulator factory (bind
+    ``path`` with functools.partial)."""
+    import math
+
+    import rotortrim
+
+    return rotortrim.Simulator.from_fmu(
+        path, controls=["theta0", "theta_s", "theta_c"],
+        constraints=["int_beta", "int_2beta_cos", "int_2beta_sin"], period=2 * math.pi,
+        targets=[0.05, 0.0, 0.0], parameters={"k_lambda": k_lambda, "steps_per_period": 256})

@@ -15,7 +15,7 @@ import re
 import numpy as np
 import pytest
 import rotortrim
-from _helpers import flap_blade, ground_resonance_box
+from _helpers import flap_blade, fmu_blade, ground_resonance_box
 from rotortrim import models
 from rotortrim.errors import InputError, ParameterError
 from rotortrim.simulator import ModelSimulator
@@ -198,6 +198,53 @@ def test_a_lambda_or_a_simulator_class_runs_in_this_process():
     _check_against_full_state(res)
     with pytest.raises(ParameterError, match="accepts: mu$"):
         rotortrim.sweep(FlapBox, {"gamma": [5.0]}, workers=1)
+
+
+def _build_fmu(work: pathlib.Path) -> pathlib.Path:
+    """The FMI 2.0 delayed-inflow blade of tests/fmu/, compiled as tests/test_fmu.py does."""
+    import shutil
+    import subprocess
+    import zipfile
+
+    fmpy = pytest.importorskip("fmpy")
+    cc = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    if cc is None:
+        pytest.skip("no C compiler: cannot build the test FMU")
+    src = pathlib.Path(__file__).parent / "fmu"
+    binaries = work / "binaries" / fmpy.platform
+    binaries.mkdir(parents=True)
+    lib = binaries / ("delayed_blade" + fmpy.sharedLibraryExtension)
+    subprocess.run([cc, "-std=c99", "-O2", "-ffp-contract=off", "-shared", "-fPIC",
+                    f"-I{pathlib.Path(fmpy.__file__).parent / 'c-code'}",
+                    str(src / "delayed_blade.c"), "-o", str(lib), "-lm"], check=True)
+    path = work / "delayed_blade.fmu"
+    with zipfile.ZipFile(path, "w") as z:
+        z.write(src / "modelDescription.xml", "modelDescription.xml")
+        z.write(lib, f"binaries/{fmpy.platform}/{lib.name}")
+    return path
+
+
+def test_an_fmu_factory_sweeps_on_two_workers(tmp_path):
+    """``Simulator.from_fmu`` behind a functools.partial: each case instantiates the FMU in a
+    worker process, trims it, and frees it; the controls are the harmonic-balance trims."""
+    import importlib.util
+
+    path = _build_fmu(tmp_path)
+    spec = importlib.util.spec_from_file_location(
+        "hb", pathlib.Path(__file__).parents[1] / "tools" / "delayed_blade_harmonic_balance.py")
+    hb = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hb)
+    factory = functools.partial(fmu_blade, path)
+    out = tmp_path / "fmu.csv"
+    res = rotortrim.sweep(factory, {"k_lambda": [0.5, 0.8]}, workers=2, tol=1e-8, out=out)
+    assert res.summary["workers"] == 2
+    for r in res.rows:
+        assert r["converged"], r
+        np.testing.assert_allclose([r["theta0"], r["theta_s"], r["theta_c"]],
+                                   hb.trim(k_lambda=r["k_lambda"]), atol=1e-6)
+    settings = rotortrim.read_sweep(out).summary["settings"]
+    assert settings["factory"] == "_helpers:fmu_blade"
+    assert settings["factory_arguments"]["args"] == [str(path)]
 
 
 # --------------------------------------------------------------------------------------------

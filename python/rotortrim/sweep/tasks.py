@@ -7,6 +7,7 @@ factory: :mod:`rotortrim.sweep.simulators`."""
 from __future__ import annotations
 
 import inspect
+import os
 import time
 from typing import Any
 
@@ -192,7 +193,10 @@ def check_options(task: str, options: dict) -> None:
 
 
 def as_json(v):
-    """A task option as JSON (arrays as lists, anything else unknown by its ``repr``)."""
+    """A task option as JSON (arrays as lists, paths as str, anything else unknown by its
+    ``repr``)."""
+    if isinstance(v, os.PathLike):
+        return os.fspath(v)
     if isinstance(v, dict):
         return {str(k): as_json(x) for k, x in v.items()}
     if isinstance(v, (list, tuple, np.ndarray)):

@@ -54,27 +54,19 @@ def factory_name(factory) -> str:
     return f"{module}:{qualname}"
 
 
-def factory_parameters(factory) -> list[str] | None:
-    """The keyword parameters a factory accepts (None: any, it takes ``**kwargs`` or has no
-    signature to read)."""
+def factory_parameters(factory) -> tuple[list[str] | None, list[str]]:
+    """(the keyword parameters a factory accepts — None: any, it takes ``**kwargs`` or has no
+    signature to read —, those of them without a default)."""
     try:
         sig = inspect.signature(factory)
     except (TypeError, ValueError):
-        return None
+        return None, []
     kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    named = {n: p for n, p in sig.parameters.items() if p.kind in kinds}
+    required = [n for n, p in named.items() if p.default is inspect.Parameter.empty]
     if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in sig.parameters.values()):
-        return None
-    return [n for n, p in sig.parameters.items() if p.kind in kinds]
-
-
-def _required(factory) -> list[str]:
-    try:
-        sig = inspect.signature(factory)
-    except (TypeError, ValueError):
-        return []
-    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
-    return [n for n, p in sig.parameters.items()
-            if p.kind in kinds and p.default is inspect.Parameter.empty]
+        return None, required
+    return list(named), required
 
 
 def _close(sim) -> None:
@@ -156,8 +148,7 @@ def run_simulator_case(factory, params: dict, task: str, opts: dict, warm, compa
             row["cold_periods"] = cold.get("periods")
     except Exception as exc:  # noqa: BLE001 - every failure becomes a row; the sweep goes on
         res = getattr(exc, "result", None)  # TrimNotConverged, SimulationDiverged, …
-        if res is not None and hasattr(res, "periods_flown") and hasattr(res,
-                                                                        "periods_identify"):
+        if all(hasattr(res, a) for a in ("periods_flown", "periods_identify")):
             row["periods"] = res.periods_identify + res.periods_flown
         row.update(converged=False, error=one_line(exc))
         state = None
@@ -167,6 +158,7 @@ def run_simulator_case(factory, params: dict, task: str, opts: dict, warm, compa
                 _close(sim)
             except Exception as exc:  # noqa: BLE001 - a failed release is the case's error
                 row.update(converged=False, error=row.get("error") or one_line(exc))
+                state = None
     row["seconds"] = time.perf_counter() - t0
     return row, state
 
@@ -206,14 +198,14 @@ class SimulatorSource:
         self.label = factory_name(factory)
         if task == "floquet":
             raise InputError("task 'floquet' needs the model's state (a periodic orbit and its "
-                             "monodromy), which a Simulator hides: sweep task='trim' (its "
-                             "max_multiplier column holds the identified multipliers) or sweep "
-                             "the built-in model itself")
+                             "monodromy), which a Simulator hides: sweep task='trim' or "
+                             "'stabilize' (their max_multiplier column holds the identified "
+                             "multipliers), or sweep the built-in model itself")
         if task not in TASKS:
             raise InputError(f"task {task!r} is not available for a Simulator; tasks: "
                              f"{', '.join(TASKS)}")
         self.task = task
-        accepted = factory_parameters(factory)
+        accepted, required = factory_parameters(factory)
         names = list(grid) if isinstance(grid, dict) else []
         if accepted is not None:
             unknown = [n for n in names if n not in accepted]
@@ -222,7 +214,7 @@ class SimulatorSource:
                     f"grid parameter(s) {', '.join(map(repr, unknown))} are not parameters of "
                     f"the factory {self.label}; it accepts: {', '.join(accepted) or '(none)'}")
         self.grid = normalize_grid(grid, names)
-        missing = [n for n in _required(factory) if n not in self.grid]
+        missing = [n for n in required if n not in self.grid]
         if missing:
             raise InputError(f"the factory {self.label} needs {', '.join(map(repr, missing))}, "
                              "which the grid does not give: add it to the grid, or give it a "
@@ -299,8 +291,10 @@ class SimulatorSource:
         if pool_workers:
             how, dumps = f"the {pool_workers} worker processes of the local pool", pickle.dumps
         elif backend == "dask":
-            import cloudpickle  # comes with dask.distributed
-
+            try:
+                import cloudpickle  # comes with dask.distributed
+            except ImportError:  # pragma: no cover - the Dask backend says what to install
+                return
             how, dumps = "the Dask workers", cloudpickle.dumps
         else:
             return

@@ -57,8 +57,11 @@ def _check_against_full_state(res):
 
 
 def test_each_row_is_the_full_state_trim_of_its_point():
-    res = rotortrim.sweep(flap_blade, {"mu": MU}, workers=1, tol=TOL)
+    seen = []
+    res = rotortrim.sweep(flap_blade, {"mu": MU}, workers=1, tol=TOL,
+                          progress=lambda done, total, row: seen.append((done, total, row["mu"])))
     assert res.columns == COLUMNS and [r["mu"] for r in res] == MU
+    assert seen == [(k + 1, len(MU), mu) for k, mu in enumerate(MU)]
     _check_against_full_state(res)
     for r in res.rows:
         truth = full_state(r["mu"])

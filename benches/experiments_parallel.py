@@ -56,10 +56,11 @@ def build_fmu(work: Path) -> Path:
 
 
 def best(fn, repeats: int) -> tuple[float, object]:
+    """The least wall time of ``fn(r)``, r = 0 … repeats − 1, and the last answer."""
     times, out = [], None
-    for _ in range(repeats):
+    for r in range(repeats):
         t = time.perf_counter()
-        out = fn()
+        out = fn(r)
         times.append(time.perf_counter() - t)
     return min(times), out
 
@@ -92,8 +93,10 @@ def main(argv=None) -> None:
         period_s = (time.perf_counter() - t) / 20
         fm.restore(token)
 
-        def run(executor=None):
-            return step_responses(fm, theta, horizon=args.horizon, moves=args.moves,
+        def run(r, executor=None):
+            # repeat r holds slightly other controls: Dask keys a task by its arguments, and a
+            # repeat of the same ones could be answered from the previous call's results
+            return step_responses(fm, theta + 1e-9 * r, horizon=args.horizon, moves=args.moves,
                                   executor=executor)
 
         rows = []
@@ -101,14 +104,14 @@ def main(argv=None) -> None:
         rows.append(("sequential", t_seq, ref))
         with ProcessPoolExecutor(args.workers,
                                  mp_context=multiprocessing.get_context("spawn")) as pool:
-            run(pool)  # start the workers, import rotortrim and fmpy there
-            t, out = best(lambda: run(pool), args.repeats)
+            run(-1, pool)  # start the workers, import rotortrim and fmpy there
+            t, out = best(lambda r: run(r, pool), args.repeats)
             rows.append((f"ProcessPoolExecutor({args.workers})", t, out))
         with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
                           dashboard_address=":0", silence_logs=logging.ERROR) as cluster, \
                 Client(cluster) as client:
-            run(client)
-            t, out = best(lambda: run(client), args.repeats)
+            run(-1, client)
+            t, out = best(lambda r: run(r, client), args.repeats)
             rows.append((f"dask LocalCluster({args.workers})", t, out))
         fm.close()
 

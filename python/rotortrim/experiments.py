@@ -139,30 +139,46 @@ def fly_runs(sim, runs: list[Run], *, workers: int = 1, executor=None) -> list[n
 
 
 def _on_executor(sim, runs: list[Run], executor) -> list[np.ndarray]:
-    # The bytes are taken here, at submit time, right after the restore: an executor that
-    # pickles its arguments later (a ProcessPoolExecutor's feeder thread) would otherwise see
-    # the simulator in whatever state the next restore left it. Runs from one token share them.
-    blobs: dict[int, bytes] = {}
-    futures = []
+    futures: list = []
     try:
-        for r in runs:
-            key = id(r.token)
-            if key not in blobs:
-                if r.token is not None:
-                    sim.restore(r.token)
-                blobs[key] = pickle.dumps(sim)
-            futures.append(executor.submit(fly_pickled, blobs[key],
-                                           np.array(r.controls, dtype=float), r.first, r.periods,
-                                           r.note))
-        out = []
-        for r, f in zip(runs, futures):
-            with noting(f"(the run was flown on {type(executor).__name__})"):
-                out.append(np.asarray(f.result(), dtype=float))
-        return out
+        submit_runs(sim, runs, executor, futures)
+        return collect_runs(futures, executor)
     except BaseException:
-        for f in futures:
-            f.cancel()
+        _cancel(futures)
         raise
+
+
+def submit_runs(sim, runs: list[Run], executor, futures: list) -> None:
+    """Ship ``runs`` to ``executor`` (:func:`fly_pickled`), appending their futures to
+    ``futures``; a run whose token is None leaves from the simulator's current state.
+
+    The bytes are taken here, at submit time, right after the restore: an executor that
+    pickles its arguments later (a ProcessPoolExecutor's feeder thread) would see the simulator
+    in whatever state the next restore left it. Runs from one token share the bytes."""
+    blobs: dict[int, bytes] = {}
+    for r in runs:
+        key = id(r.token)
+        if key not in blobs:
+            if r.token is not None:
+                sim.restore(r.token)
+            blobs[key] = pickle.dumps(sim)
+        futures.append(executor.submit(fly_pickled, blobs[key], np.array(r.controls, dtype=float),
+                                       r.first, r.periods, r.note))
+
+
+def collect_runs(futures: list, executor) -> list[np.ndarray]:
+    """The measurements of the runs behind ``futures``, in order (a worker's error raised here,
+    noted with the executor's type)."""
+    out = []
+    for f in futures:
+        with noting(f"(the run was flown on {type(executor).__name__})"):
+            out.append(np.asarray(f.result(), dtype=float))
+    return out
+
+
+def _cancel(futures: list) -> None:
+    for f in futures:
+        f.cancel()
 
 
 @dataclass
@@ -241,22 +257,34 @@ def step_responses(sim, controls, *, horizon: int = 30, moves: int = 2,
     workers = positive_int(workers, "workers")
     check_executor(sim, executor, workers)
 
-    tokens, free = [], np.zeros((N, q))
-    for k in range(N):
-        tokens.append(sim.save())
-        free[k] = measure_periods(sim, theta, k, 1, f"in period {k} of the held run of the step "
-                                                    f"responses (controls {theta})")[0]
     jobs = [(j, i) for j in range(M) for i in range(m)]
-    runs = []
-    for j, i in jobs:
+
+    def stepped(j, i, token):
         th = theta.copy()
         th[i] += amplitude
-        runs.append(Run(tokens[j], th, j, N - j,
-                        f"in the run with control {i} stepped at period {j} (controls {th})"))
+        return Run(token, th, j, N - j,
+                   f"in the run with control {i} stepped at period {j} (controls {th})")
+
+    tokens, free, futures = [], np.zeros((N, q)), []
     try:
-        out = fly_runs(sim, runs, workers=workers, executor=executor)
+        for k in range(N):
+            tokens.append(sim.save())
+            if executor is not None and k < M:
+                # the runs stepped at period k leave from this state: ship them now (pickled
+                # as the simulator is, at the state just saved) while the held run flies on
+                submit_runs(sim, [stepped(k, i, None) for i in range(m)], executor, futures)
+            free[k] = measure_periods(sim, theta, k, 1, f"in period {k} of the held run of the "
+                                                        f"step responses (controls {theta})")[0]
+        if executor is not None:
+            out = collect_runs(futures, executor)
+        else:
+            out = fly_runs(sim, [stepped(j, i, tokens[j]) for j, i in jobs], workers=workers)
+    except BaseException:
+        _cancel(futures)
+        raise
     finally:
-        sim.restore(tokens[0])
+        if tokens:
+            sim.restore(tokens[0])
     steps = np.zeros((M, N, q, m))
     for (j, i), r in zip(jobs, out):
         steps[j, j:, :, i] = (r - free[j:]) / amplitude

@@ -11,7 +11,8 @@ saved state, hold some controls for some periods, measure [e_k; y_k] (e = g − 
 * on an ``executor`` — a :class:`concurrent.futures.Executor` (e.g. a ``ProcessPoolExecutor``)
   or a ``dask.distributed.Client``, anything whose ``submit(fn, *args)`` returns a future with
   ``result()`` — each run shipped as the bytes of ``pickle.dumps(sim)`` taken right after
-  ``sim.restore(token)``, i.e. the simulator with that saved state inside (an
+  ``sim.restore(token)`` (or right after the ``save()`` itself, :func:`step_responses`), i.e.
+  the simulator with that saved state inside (an
   :class:`rotortrim.fmu.FMUSimulator` pickles as its settings and its serialized FMU state, a
   :class:`rotortrim.simulator.ModelSimulator` as its model and state). The worker
   (:func:`fly_pickled`) unpickles, flies the run, closes its copy and returns the measurements.
@@ -231,7 +232,8 @@ def step_responses(sim, controls, *, horizon: int = 30, moves: int = 2,
         integrate); default 1 (sequential, on ``sim`` itself).
     executor : concurrent.futures.Executor or dask.distributed.Client, optional
         Run the m·M stepped runs there instead, each shipped as the simulator pickled at the
-        state saved before its move time (:func:`fly_runs`); the held run is flown here.
+        state saved before its move time j (:func:`submit_runs`), as soon as the held run,
+        flown here, has saved it: the stepped runs fly while the held run goes on.
 
     Returns
     -------

@@ -350,3 +350,22 @@ def test_case_b_unstable_rotor_from_zero_by_receding_horizon():
     g, _ = sim.advance(res.controls)
     assert np.max(np.abs(g - m.targets)) < 1e-6
     assert res.periods_identify == (res.periods_flown + 1) * (30 + 3 * (30 + 29))
+
+
+def test_case_b_default_route_trims_the_unstable_rotor_from_a_cold_start():
+    """Case 3 from Θ = 0, x0 = 0, the trim errors alone, default options: the OKID/ERA loop
+    diverges (the start-up transient grows through its experiment), the simulator is restored to
+    the saved start and the predictive route trims it; the failed attempt's periods are counted."""
+    m = rotortrim.models.get("flap-lag-torsion", omega_zeta=0.70, mu=0.4, dpl=-0.01)
+    newton = rotortrim.trim(m, method="newton", tol=1e-11)
+    sim = Simulator.from_model(m, outputs=[])
+    res = rotortrim.trim(sim)
+    assert res.converged
+    assert np.max(np.abs(res.controls - newton.controls)) < 1e-6
+    first = res.extra["first_route"]
+    assert res.extra["route"] == "okid, then predictive" and first["periods"] > 0
+    assert "diverged" in first["failed"] or "not converged" in first["failed"]
+    # every period the simulator ran is accounted for (a period that diverged counts as spent;
+    # the adapter counts only the periods it completed)
+    diverged = "diverged" in first["failed"]
+    assert sim.periods_run + diverged == res.periods_identify + res.periods_flown

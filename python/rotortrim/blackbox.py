@@ -33,7 +33,7 @@ from .identify import (
 from .predictive import predictive_move, trim_predictive
 from .results import BlackBoxTrimResult
 from .riccati import dlqr
-from .simulator import Simulator, advance, check_simulator
+from .simulator import Simulator, advance, can_save, check_simulator
 
 Progress = Callable[[int, int, float], None]
 
@@ -60,7 +60,7 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                    held_out: int = 2, seed: int = 0, reidentify: bool = True,
                    reidentify_threshold: float = 0.5, reidentify_window: int = 3,
                    max_reidentifications: int = 5, stall_window: int = 5,
-                   reidentify_from: str = "experiment", method: str = "okid",
+                   reidentify_from: str = "experiment", method: str = "auto",
                    reidentify_every: int | None = None, pulse_threshold: float = 1e-6,
                    horizon: int = 30, moves: int = 2, rate: float = 0.8,
                    max_step: float | None = 0.03, workers: int = 1, executor=None,
@@ -98,13 +98,18 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
         The identification experiment's options (see :func:`rotortrim.identify`).
     reidentify : bool
         Allow re-identification (default True).
-    method : {"okid", "pulses", "predictive"}
-        "predictive" needs ``save``/``restore`` and identifies no realization: every period it
+    method : {"auto", "okid", "pulses", "predictive"}
+        "auto" (default): "okid" when the simulator cannot save/restore; with save/restore,
+        "okid" from a saved start and, if that loop diverges, realizes no model or does not
+        converge, the simulator restored there and "predictive" (the failed attempt's periods
+        are counted in ``periods_identify``; ``extra["route"]`` and ``extra["first_route"]``
+        say which route trimmed and why the first failed). "predictive" needs
+        ``save``/``restore`` and identifies no realization: every period it
         measures the free response and the control step responses over ``horizon`` periods
         from a saved state (:func:`rotortrim.identify.step_responses`) and flies the first
         move of a rate-weighted least-squares plan on them — the route that trims an unstable
         rotor from a cold start (docs/black_box.md, case b).
-        How the realization is identified: "okid" (default) — :func:`rotortrim.identify`, one
+        How the realization is identified: "okid" — :func:`rotortrim.identify`, one
         excitation sequence; "pulses" — :func:`rotortrim.identify.identify_pulses`, m + 1 runs
         of 2·``observer_order`` + 1 periods from one saved state (needs ``save``/``restore``;
         ``observer_order`` is then the Hankel block count h, default 3, and ``pulse_threshold``
@@ -131,14 +136,20 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
     -------
     BlackBoxTrimResult
     """
+    options = dict(locals())
     if not isinstance(sim, Simulator) and not hasattr(sim, "advance"):
         sim = Simulator.from_model(sim, outputs=[], x0=x0)
         x0 = None
     check_simulator(sim)
     if reidentify_from not in ("experiment", "loop"):
         raise InputError(f"reidentify_from must be 'experiment' or 'loop', not {reidentify_from!r}")
-    if method not in ("okid", "pulses", "predictive"):
-        raise InputError(f"method must be 'okid', 'pulses' or 'predictive', not {method!r}")
+    if method not in ("auto", "okid", "pulses", "predictive"):
+        raise InputError(f"method must be 'auto', 'okid', 'pulses' or 'predictive', not "
+                         f"{method!r}")
+    if method == "auto":
+        if can_save(sim):
+            return _okid_then_predictive(sim, {**options, "sim": sim, "x0": None})
+        method = "okid"
     if reidentify_every is not None:
         reidentify_every = positive_int(reidentify_every, "reidentify_every")
     tol = positive_float(tol, "tol")
@@ -295,6 +306,47 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
     if raise_on_failure and not converged:
         raise TrimNotConverged(f"black-box trim did not converge to {tol:g} in {k} flown periods "
                                f"(final error {res.error_level[-1]:.3e})", res)
+    return res
+
+
+class _Counted:
+    """A simulator whose ``advance`` calls are counted (the cost of a route that failed)."""
+
+    def __init__(self, sim):
+        self._sim, self.calls = sim, 0
+
+    def advance(self, controls):
+        self.calls += 1
+        return self._sim.advance(controls)
+
+    def __getattr__(self, name):
+        return getattr(self._sim, name)
+
+
+def _okid_then_predictive(sim, options) -> BlackBoxTrimResult:
+    """``method="auto"`` with save/restore: the OKID/ERA loop from a saved start; if it diverges,
+    fails to realize a model or does not converge, the simulator is restored to that start and
+    trimmed by the predictive route. The failed attempt's periods count in
+    ``periods_identify`` (and ``extra["first_route"]`` says what happened)."""
+    token = sim.save()
+    counted = _Counted(sim)
+    try:
+        first = trim_black_box(**{**options, "sim": counted, "method": "okid",
+                                  "raise_on_failure": False})
+        if first.converged:
+            first.extra["route"] = "okid"
+            return first
+        reason = f"not converged in {first.periods_flown} flown periods"
+    except (SimulationDiverged, LinearAlgebraError) as exc:
+        reason = f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
+    spent = counted.calls
+    sim.restore(token)
+    res = trim_black_box(**{**options, "method": "predictive"})
+    res.extra["route"] = "okid, then predictive"
+    res.extra["first_route"] = {"method": "okid", "failed": reason, "periods": spent}
+    res.periods_identify += spent
+    if hasattr(res, "periods_jacobian"):
+        res.periods_jacobian = res.periods_identify
     return res
 
 

@@ -133,7 +133,8 @@ class ModelSimulator(Simulator):
 
     def advance(self, controls):
         th = vector(controls, self.model.n_controls, "controls")
-        x, g = period_map(self.model, self.x, th, steps_per_period=self.steps_per_period)
+        x, g = period_map(self.model, self.x, th, steps_per_period=self.steps_per_period,
+                          period=self.periods_run + 1)
         self.x = np.asarray(x, dtype=float)
         self.periods_run += 1
         return np.asarray(g, dtype=float), self.x[self._index].copy()

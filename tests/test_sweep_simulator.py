@@ -131,7 +131,7 @@ def test_the_file_records_the_factory_and_resumes_without_duplicating_rows(tmp_p
     settings = json.loads(out.read_text().splitlines()[0].split(" ", 2)[2])
     assert settings["factory"] == "_helpers:flap_blade" and "model" not in settings
     assert settings["task"] == "trim" and settings["options"]["tol"] == TOL
-    assert settings["options"]["method"] == "okid"  # a default, recorded
+    assert settings["options"]["method"] == "auto"  # a default, recorded
     with pytest.raises(InputError, match="resume"):
         rotortrim.sweep(flap_blade, {"mu": MU}, workers=1, out=out, tol=TOL)
     res = rotortrim.sweep(flap_blade, {"mu": MU}, workers=1, out=out, tol=TOL, resume=True)

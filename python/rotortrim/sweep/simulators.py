@@ -83,7 +83,7 @@ def _common(sim, res) -> dict[str, Any]:
                            "periods": res.periods_identify + res.periods_flown,
                            "periods_identify": res.periods_identify}
     row.update(zip(sim.control_names, map(float, res.controls)))
-    ident = res.identification  # None for method="predictive": no realization identified
+    ident = res.identification  # None when the predictive route trimmed: no realization
     if ident is not None:
         mult = np.abs(np.asarray(ident.multipliers))
         row["max_multiplier"] = float(mult.max()) if mult.size else None

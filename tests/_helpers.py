@@ -4,7 +4,9 @@ property tests (a result or a typed rotortrim error, never a crash or a silent N
 
 from __future__ import annotations
 
+import importlib.util
 import math
+from pathlib import Path
 
 import numpy as np
 from hypothesis import HealthCheck, settings
@@ -93,3 +95,15 @@ def fmu_blade(path, k_lambda: float = 0.5):
         path, controls=["theta0", "theta_s", "theta_c"],
         constraints=["int_beta", "int_2beta_cos", "int_2beta_sin"], period=2 * math.pi,
         targets=[0.05, 0.0, 0.0], parameters={"k_lambda": k_lambda, "steps_per_period": 256})
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def load_script(name: str, path: str):
+    """Import a script of the repository (an example, a tool, a bench) from its ``path``
+    relative to the repository root, as module ``name``."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod

@@ -5,13 +5,13 @@ delayed-inflow blade (an infinite-dimensional state) against its harmonic-balanc
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 import rotortrim
+from _helpers import load_script
 from rotortrim.blackbox_stabilize import BlackBoxStabilizeResult, stabilize_black_box
 from rotortrim.errors import InputError, SimulationDiverged, StabilizationFailed
 from rotortrim.simulator import Simulator
@@ -19,15 +19,9 @@ from rotortrim.simulator import Simulator
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _load(name, path):
-    spec = importlib.util.spec_from_file_location(name, ROOT / path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
-
-ex = _load("delayed_inflow_blade", "examples/05_delayed_inflow_blade.py")
-hb = _load("delayed_blade_harmonic_balance", "tools/delayed_blade_harmonic_balance.py")
+ex = load_script("delayed_inflow_blade", "examples/05_delayed_inflow_blade.py")
+hb = load_script("delayed_blade_harmonic_balance", "tools/delayed_blade_harmonic_balance.py")
 
 
 class LinearSim(Simulator):

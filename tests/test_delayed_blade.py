@@ -4,27 +4,16 @@ reference of tools/delayed_blade_harmonic_balance.py."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from _helpers import load_script
 from rotortrim.blackbox import trim_black_box
 from rotortrim.simulator import Simulator, check_simulator
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _load(name, path):
-    spec = importlib.util.spec_from_file_location(name, ROOT / path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-ex = _load("delayed_inflow_blade", "examples/05_delayed_inflow_blade.py")
-hb = _load("delayed_blade_harmonic_balance", "tools/delayed_blade_harmonic_balance.py")
+ex = load_script("delayed_inflow_blade", "examples/05_delayed_inflow_blade.py")
+hb = load_script("delayed_blade_harmonic_balance", "tools/delayed_blade_harmonic_balance.py")
 
 
 def test_example_and_reference_share_the_parameters():

@@ -6,7 +6,6 @@ with the Python version of the same blade."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import pickle
 import shutil
@@ -17,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _helpers import load_script
 
 fmpy = pytest.importorskip("fmpy", reason="fmpy is not installed (pip install 'rotortrim[fmu]')")
 
@@ -30,15 +30,9 @@ SRC = ROOT / "tests" / "fmu"
 CC = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
 
 
-def _load(name, path):
-    spec = importlib.util.spec_from_file_location(name, ROOT / path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
-
-ex = _load("delayed_inflow_blade", "examples/05_delayed_inflow_blade.py")
-hb = _load("delayed_blade_harmonic_balance", "tools/delayed_blade_harmonic_balance.py")
+ex = load_script("delayed_inflow_blade", "examples/05_delayed_inflow_blade.py")
+hb = load_script("delayed_blade_harmonic_balance", "tools/delayed_blade_harmonic_balance.py")
 
 CONTROLS = ["theta0", "theta_s", "theta_c"]
 CONSTRAINTS = ["int_beta", "int_2beta_cos", "int_2beta_sin"]

@@ -107,8 +107,10 @@ class Dask:
             self.client = Client(scheduler)
             self.threads = None  # the cluster's workers keep their own thread settings
         else:
+            # dashboard on a free port: distributed starts its HTTP server even with
+            # dashboard_address=None, and a fixed 8787 collides with a second cluster
             self.cluster = LocalCluster(n_workers=workers or 2, threads_per_worker=1,
-                                        processes=True, dashboard_address=None,
+                                        processes=True, dashboard_address=":0",
                                         silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
             self.threads = 1

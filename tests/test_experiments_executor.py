@@ -189,7 +189,7 @@ def process_cluster():
 
 
 @needs_fmpy
-@pytest.mark.parametrize("fmu_path", ["2.0"], indirect=True)
+@pytest.mark.parametrize("fmu_path", ["2.0", "3.0"], indirect=True)
 def test_fmu_step_responses_on_dask_processes_equal_the_sequential_ones(fmu_path,
                                                                           process_cluster):
     theta = hb.trim(k_lambda=0.8) + 0.01
@@ -204,7 +204,7 @@ def test_fmu_step_responses_on_dask_processes_equal_the_sequential_ones(fmu_path
 
 
 @needs_fmpy
-@pytest.mark.parametrize("fmu_path", ["2.0"], indirect=True)
+@pytest.mark.parametrize("fmu_path", ["2.0", "3.0"], indirect=True)
 def test_fmu_predictive_trim_on_dask_processes_equals_the_sequential_one(fmu_path,
                                                                           process_cluster):
     with _fmu(fmu_path, 0.5) as fm:

@@ -168,7 +168,7 @@ def test_the_docs_example_runs():
     _assert_same(ns["resp"], step_responses(ns["sim"], ns["theta"], horizon=10))
 
 
-# --- an FMI 2.0 FMU on a Dask cluster of two worker processes -----------------------------------
+# --- the FMI 2.0 and 3.0 FMUs on a Dask cluster of two worker processes ----------------------
 
 try:
     import fmpy  # noqa: F401

@@ -15,7 +15,7 @@ import re
 import numpy as np
 import pytest
 import rotortrim
-from _helpers import flap_blade, fmu_blade, ground_resonance_box
+from _helpers import flap_blade, fmu_blade, ground_resonance_box, load_script
 from rotortrim import models
 from rotortrim.errors import InputError, ParameterError
 from rotortrim.simulator import ModelSimulator
@@ -230,13 +230,8 @@ def _build_fmu(work: pathlib.Path) -> pathlib.Path:
 def test_an_fmu_factory_sweeps_on_two_workers(tmp_path):
     """``Simulator.from_fmu`` behind a functools.partial: each case instantiates the FMU in a
     worker process, trims it, and frees it; the controls are the harmonic-balance trims."""
-    import importlib.util
-
     path = _build_fmu(tmp_path)
-    spec = importlib.util.spec_from_file_location(
-        "hb", pathlib.Path(__file__).parents[1] / "tools" / "delayed_blade_harmonic_balance.py")
-    hb = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(hb)
+    hb = load_script("delayed_blade_harmonic_balance", "tools/delayed_blade_harmonic_balance.py")
     factory = functools.partial(fmu_blade, path)
     out = tmp_path / "fmu.csv"
     res = rotortrim.sweep(factory, {"k_lambda": [0.5, 0.8]}, workers=2, tol=1e-8, out=out)

@@ -192,3 +192,23 @@ def test_the_docs_example_runs():
     exec(compile(code, "docs/black_box.md", "exec"), ns)  # noqa: S102 - the docs example
     res = ns["res"]
     assert res.converged and res.periods_identify + res.periods < 200
+
+
+@pytest.mark.parametrize("omega", [10.0, 40.0, 50.0])
+def test_stable_ground_resonance_points_identified_right(omega):
+    """Outside the band the disturbance decays and dominates the record: the held-out prediction
+    fails at every observer order, so the order grows until the least stable multiplier stops
+    changing (Ω = 50: p = 6 fits to 1e-13 with |Λ| 0.941 against 0.914); the loop closes, and
+    tiny realization outputs (Ω = 40) do not break the weights' definiteness."""
+    gr = rotortrim.models.get("ground-resonance", Omega=omega)
+    sim = Simulator.from_model(gr, outputs=["pitch", "roll"], x0=gr.default_disturbance)
+    J = rotortrim.jacobian(gr, np.zeros(gr.n_states), np.zeros(gr.n_controls))
+    truth = np.linalg.eigvals(rotortrim.monodromy(J, gr.n_states))
+    rho = np.max(np.abs(truth))
+    assert rho < 1
+    res = rotortrim.stabilize(sim)
+    assert res.converged
+    lam = res.identification.multipliers
+    top = lam[np.argmax(np.abs(lam))]
+    assert abs(abs(top) - rho) < 1e-4
+    assert np.min(np.abs(truth - top)) < 1e-4

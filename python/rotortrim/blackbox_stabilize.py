@@ -18,7 +18,8 @@ sees only the measured increments w_k = [Δg_k; Δy_k]. The loop
    scaled states (the realization's coordinates have no physical scale of their own);
 3. estimates ŝ with the current estimator (gain L from the dual Riccati equation, unit weights on
    the realization's balanced coordinates and a measurement weight ``observer_noise`` times the
-   output each coordinate produces, diag(C Cᵀ)) and feeds ΔΘ = −G ŝ back once per period;
+   output each coordinate produces, diag(C Cᵀ), floored at 10⁻⁶ of its largest) and feeds
+   ΔΘ = −G ŝ back once per period;
 4. stops when max|Δy| (and max|Δg|) are below ``tol`` and the estimator predicts the next
    increment below ``tol`` too; re-identifies around the current controls when the one-step
    innovation stays above half the measured increment (the realization no longer describes the
@@ -39,7 +40,7 @@ import numpy as np
 
 from ._validate import positive_float, positive_int, vector
 from .errors import InputError, RiccatiError, SimulationDiverged, StabilizationFailed, noting
-from .identify import Identification, identify_pulses, realize, required_samples, run_estimator
+from .identify import Identification, identify_pulses, realize, required_samples
 from .results import jsonable
 from .riccati import dlqr, observer_gain
 from .simulator import advance, can_save, check_simulator
@@ -141,17 +142,39 @@ def _scales(sim, value, attr: str, names: list[str], what: str) -> np.ndarray:
     return s
 
 
+def same_modes(a: np.ndarray, b: np.ndarray, rtol: float = 1e-3) -> bool:
+    """Whether two sets of multipliers agree on the least stable mode: each multiplier within 1 %
+    of the largest modulus of either set has one in the other within ``rtol`` × max(1, |Λ|).
+    (Weaker modes are not compared: a larger observer order adds spurious, well-damped ones.)"""
+    def dominant(z):
+        return z[np.abs(z) >= 0.99 * np.max(np.abs(z), initial=0.0)]
+
+    def covered(x, y):
+        return all(y.size and np.min(np.abs(y - v)) <= rtol * max(1.0, abs(v)) for v in x)
+
+    return bool(a.size and b.size and covered(dominant(a), b) and covered(dominant(b), a))
+
+
 def identify_growing(sim, controls0, *, amplitude: float, observer_order: int | None = None,
                      max_observer_order: int = 16, prediction_tol: float = 1e-2,
                      held_out: int = 2, order: int | None = None,
                      seed: int = 0) -> Identification:
-    """OKID + ERA on one excitation record, its observer order p grown until the realization
-    predicts the ``held_out`` last periods to ``prediction_tol`` (relative) or p reaches
-    ``max_observer_order``; the best realization by that error is kept.
+    """OKID + ERA on one excitation record, its observer order p grown (p → p + ⌊p/2⌋) until
+    the realization predicts the ``held_out`` last periods to ``prediction_tol`` (relative), or
+    its least stable multiplier agrees with the previous p's (:func:`same_modes`: the
+    realization has stopped changing where it matters), or p reaches ``max_observer_order``; the
+    last realization is kept.
+
+    Either test alone can be fooled: a disturbance-driven free response that the estimator has
+    not caught up with spoils the held-out prediction of a right realization (ground resonance at
+    Ω = 50 rad/s, stable: ~100 % error at every p, the modes right from p = 13), and too small
+    a p fits the record exactly with the wrong modes (p = 6 there: least-squares residual 1e-13,
+    |Λ| 0.941 against 0.914).
 
     The record is extended as p grows (1.25 × the samples OKID needs for p, plus the held-out
     ones), so earlier periods are reused: the cost is that of the largest p tried, plus the
-    baseline period.
+    baseline period. ``Identification.extra``-like facts go to the caller's log: the orders
+    tried are in ``observer_order`` (the last) and ``periods``.
     """
     m, c, p_out = len(sim.control_names), len(sim.constraint_names), len(sim.output_names)
     q = c + p_out
@@ -171,7 +194,7 @@ def identify_growing(sim, controls0, *, amplitude: float, observer_order: int | 
         meas.append(np.concatenate([g - targets, y]))
 
     fly(controls0.copy())
-    best = None
+    previous = None
     while True:
         n_fit = -(-5 * required_samples(m, q, p) // 4)
         while len(thetas) < n_fit + held_out + 1:
@@ -179,22 +202,20 @@ def identify_growing(sim, controls0, *, amplitude: float, observer_order: int | 
         u = np.diff(np.array(thetas), axis=0)
         w = np.diff(np.array(meas), axis=0)
         ident = realize(u, w, n_fit, p, order=order)
-        if best is None or not ident.prediction_error >= best.prediction_error:
-            best = ident
-        if ident.prediction_error <= prediction_tol or p >= max_observer_order:
+        settled = previous is not None and same_modes(previous.multipliers, ident.multipliers)
+        if ident.prediction_error <= prediction_tol or settled or p >= max_observer_order:
             break
+        previous = ident
         p = min(max_observer_order, p + max(1, p // 2))
-    best.periods = len(thetas)
-    best.amplitude = amplitude
-    best.measured_names = [f"Δ{s}" for s in list(sim.constraint_names) + list(sim.output_names)]
-    best.control_names = list(sim.control_names)
-    best.n_constraints = c
-    best.controls = np.array(thetas[-1], dtype=float)
-    best.last_error = meas[-1][:c].copy()
-    best.last_output = meas[-1][c:].copy()
-    if best is not ident:  # the kept realization's estimator run over the whole record
-        _, best.state_prediction = run_estimator(best.A, best.B, best.C, best.D, best.L, u, w)
-    return best
+    ident.periods = len(thetas)
+    ident.amplitude = amplitude
+    ident.measured_names = [f"Δ{s}" for s in list(sim.constraint_names) + list(sim.output_names)]
+    ident.control_names = list(sim.control_names)
+    ident.n_constraints = c
+    ident.controls = np.array(thetas[-1], dtype=float)
+    ident.last_error = meas[-1][:c].copy()
+    ident.last_output = meas[-1][c:].copy()
+    return ident
 
 
 def design(ident: Identification, sw: np.ndarray, su: np.ndarray, observer_noise: float):
@@ -206,9 +227,16 @@ def design(ident: Identification, sw: np.ndarray, su: np.ndarray, observer_noise
     for _ in range(r):
         Q += CA.T @ W @ CA
         CA = CA @ A
-    lqr = dlqr(A, B, Q, np.diag(1.0 / su**2))
-    Ro = observer_noise * np.diag(np.maximum(np.diag(C @ C.T), np.finfo(float).tiny))
-    ob = observer_gain(A, C, np.eye(r), Ro)
+    # each Riccati problem scaled by a constant (its gain does not change) so that its weights
+    # are O(1) whatever the simulator's units: the weight validation's absolute floor then
+    # measures definiteness, not units
+    R = np.diag(1.0 / su**2)
+    r0 = float(np.max(np.diag(R)))
+    lqr = dlqr(A, B, Q / r0, R / r0)
+    seen = np.diag(C @ C.T)
+    kappa = float(np.max(seen, initial=0.0)) or 1.0
+    Ro = observer_noise * np.diag(np.maximum(seen / kappa, 1e-6))
+    ob = observer_gain(A, C, np.eye(r) / kappa, Ro)
     return (lqr.G, ob.L, float(np.max(np.abs(lqr.closed_loop_eigenvalues))),
             float(np.max(np.abs(ob.error_eigenvalues))))
 

@@ -258,5 +258,17 @@ def test_command_line_trims_and_stabilizes_the_fmu(fmu_path, tmp_path, capsys):
     assert "UNSTABLE without the loop" in capsys.readouterr().out
     assert main(["fmu"] + base + ["--task", "trim"]) == 2
     assert "needs --constraints" in capsys.readouterr().err
+    assert main(["fmu"] + base + ["--task", "stabilize", "--outputs", "beta", "--method",
+                                  "predictive"]) == 2
+    assert "for --task trim" in capsys.readouterr().err
+    # the pulse route from saved FMU states gives the same trim
+    out3 = tmp_path / "pulses.json"
+    rc = main(["fmu"] + base + ["--constraints", ",".join(CONSTRAINTS), "--targets",
+                                ",".join(repr(float(t)) for t in ex.TARGETS), "--set",
+                                "k_lambda=0.5", "--tol", "1e-8", "--method", "pulses", "--json",
+                                str(out3)])
+    assert rc == 0
+    np.testing.assert_allclose(json.loads(out3.read_text())["controls"], hb.trim(k_lambda=0.5),
+                               atol=1e-6)
     assert main(["fmu"] + base + ["--outputs", "nonesuch", "--task", "stabilize"]) == 2
     assert "nonesuch" in capsys.readouterr().err

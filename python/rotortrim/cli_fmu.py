@@ -65,6 +65,10 @@ def add_parser(sub, make) -> None:
                    help="the sampling interval in the FMU's time unit (one rotor revolution)")
     f.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="set an FMU parameter before it starts (repeatable)")
+    f.add_argument("--method", default="auto", choices=["auto", "okid", "pulses", "predictive"],
+                   help="how the period map is identified: trim — auto (OKID/ERA, the predictive "
+                   "route if that fails), okid, pulses (from a saved FMU state), predictive "
+                   "(step responses every period); stabilize — auto or okid (OKID/ERA), pulses")
     f.add_argument("--tol", type=float, default=None,
                    help="tolerance (none given: trim 1e-6 on the constraint errors, stabilize "
                    "1e-8 on the output increments)")
@@ -88,6 +92,10 @@ def cmd_fmu(args, prepare, progress_line) -> int:
     targets = _numbers(args.targets, "--targets")
     if args.task == "trim" and not constraints:
         raise InputError("--task trim needs --constraints (use --task stabilize for none)")
+    ident = "okid" if args.method == "auto" else args.method
+    if args.task == "stabilize" and ident == "predictive":
+        raise InputError("--method predictive is for --task trim; stabilize identifies by okid or "
+                         "pulses")
     with FMUSimulator(args.path, controls=controls, constraints=constraints, outputs=outputs,
                       period=args.period, targets=targets, constraint_kind=args.kind, substeps=args.substeps,
                       parameters=_parameters(args.set)) as sim:
@@ -95,10 +103,10 @@ def cmd_fmu(args, prepare, progress_line) -> int:
             with progress_line(args.quiet, f"{args.task} {args.path}") as prog:
                 if args.task == "trim":
                     res = trim_black_box(sim, tol=args.tol or 1e-6, max_periods=args.max_periods,
-                                         progress=prog)
+                                         method=args.method, progress=prog)
                 else:
                     res = stabilize(sim, tol=args.tol or 1e-8, periods=args.max_periods,
-                                    progress=prog)
+                                    progress=prog, black_box={"identification": ident})
                 prog.finish(res.converged)
         except StabilizationFailed as exc:
             print(f"rotortrim: {exc}", file=sys.stderr)

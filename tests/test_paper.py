@@ -90,6 +90,12 @@ def test_paper_job_writes_figures_and_table(tmp_path):
     assert "case1" in p.stdout and "to 1e-3" in p.stdout
     gr = s["ground_resonance"]  # stdout states the settling criterion that Fig. 3 marks
     assert f"max|Δx| < {gr['tol']:g} from period {gr['settled_period']}" in p.stdout
+    hidden = s["hidden_states"]  # the black-box runs agree with the full-state ones
+    assert hidden["case1"]["converged"] and hidden["case1"]["minus_newton"] < 1e-6
+    h = hidden["ground_resonance"]
+    assert h["converged"]
+    assert abs(h["identified_max_multiplier"] - h["full_state_max_multiplier"]) < 1e-3
+    assert "hidden states" in p.stdout and (tmp_path / "hidden_ground_resonance.json").exists()
     for key, bound in (("case3-all-scheduled", 45), ("case3-scheduled", 60)):
         assert rows[key]["converged"] and rows[key]["periods_to_1e-6"] <= bound
         assert rows[key]["periods_jacobian"] == 0 and rows[key]["designs"] > 1

@@ -7,6 +7,10 @@ Flap-lag-torsion (Figs. 1 and 2 of the paper):
           with the all-states-measured run overlaid.
 Ground resonance (Figs. 3 and 4): stabilization from pitch and roll with an observer, and the
 free response. Each run's JSON goes to DIR beside the PNGs; a table is printed.
+Hidden states (beyond the paper, its reason for the observer): case 1 trimmed and ground
+resonance stabilized as black boxes (``Simulator.from_model``: the library never reads the
+state; the period map identified from the measured quantities by OKID/ERA), against the
+full-state results above.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from . import models
 from .autopilot import trim
 from .errors import RotortrimError, SimulationDiverged
 from .plotting import plot_trim
+from .simulator import Simulator
 from .stabilize import stabilize
 
 UNSTABLE = dict(omega_zeta=0.70, mu=0.4, dpl=-0.01)
@@ -116,11 +121,12 @@ def run_paper(out: str, quiet: bool = False, max_periods: int = 400) -> int:
               overlay=runs["case3-all-relin"], labels=("observer", "all states"),
               title="Unstable rotor, Jacobian and gains re-linearized every 5 periods")
     gr = _ground_resonance(out, say)
-    summary = {"flap_lag_torsion": rows, "ground_resonance": gr}
+    hidden = _hidden_states(out, {r["case"]: r for r in rows}, gr)
+    summary = {"flap_lag_torsion": rows, "ground_resonance": gr, "hidden_states": hidden}
     with open(os.path.join(out, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=1)
     say(_table(rows))
-    for line in gr.get("lines", []):
+    for line in gr.get("lines", []) + hidden.get("lines", []):
         say(line)
     say(f"figures and JSON written to {out}/")
     return 0
@@ -160,6 +166,45 @@ def _ground_resonance(out: str, say) -> dict:
         f"criterion), ρ(A−BG) = "
         f"{ctl.spectral_radius_closed:.4f}, ρ(A−LCA) = {ctl.spectral_radius_observer:.4f}; "
         f"without control the roll amplitude grows ×{grow:.3g} over {free.periods} revolutions",
+    ]
+    return info
+
+
+def _hidden_states(out: str, rows: dict, gr: dict) -> dict:
+    """Case 1 trimmed from its trim errors and ground resonance stabilized from pitch and roll,
+    both through ``Simulator.from_model`` (the state hidden), beside the full-state runs."""
+    try:
+        flt = models.get("flap-lag-torsion")
+        blade = trim(Simulator.from_model(flt, outputs=[]), tol=1e-8)
+        model = models.ground_resonance()
+        box = Simulator.from_model(model, outputs=["pitch", "roll"], x0=model.default_disturbance)
+        held = stabilize(box)
+    except RotortrimError as exc:
+        return {"error": str(exc), "lines": [f"hidden states: {exc}"]}
+    blade.to_json(os.path.join(out, "hidden_case1.json"))
+    held.to_json(os.path.join(out, "hidden_ground_resonance.json"))
+    newton = np.radians(rows["case1"]["newton_controls_deg"])
+    lam = float(np.max(np.abs(held.identification.multipliers)))
+    info = {
+        "case1": {"converged": bool(blade.converged), "periods_identify": blade.periods_identify,
+                  "periods_flown": blade.periods_flown,
+                  "minus_newton": float(np.max(np.abs(blade.controls - newton)))},
+        "ground_resonance": {"converged": bool(held.converged),
+                             "periods_identify": held.periods_identify,
+                             "periods_flown": held.periods,
+                             "identified_max_multiplier": lam,
+                             "full_state_max_multiplier": gr.get("spectral_radius_open_loop")},
+    }
+    c1, g = info["case1"], info["ground_resonance"]
+    info["lines"] = [
+        "hidden states (beyond the paper; the state never read, the period map identified by "
+        "OKID/ERA from what is measured):",
+        f"  case 1 from its trim errors (tol 1e-8): {'converged' if blade.converged else 'NOT converged'} "
+        f"in {c1['periods_identify']} periods identifying + {c1['periods_flown']} flown, "
+        f"controls {c1['minus_newton']:.1e} rad from Newton's",
+        f"  ground resonance from pitch and roll: {'settled' if held.converged else 'NOT settled'}"
+        f" in {g['periods_identify']} + {g['periods_flown']} periods, identified max|Λ| = "
+        f"{lam:.6f} (full state {g['full_state_max_multiplier'] or float('nan'):.6f})",
     ]
     return info
 

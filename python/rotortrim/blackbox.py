@@ -179,19 +179,30 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                          seed=seed)
     first = ident
     p_obs = ident.observer_order
-    Aa, Ba, lqr = _design(ident, Q, R)
-    G = lqr.G
-    A, B, C, D, L = ident.A, ident.B, ident.C, ident.D, ident.L
     theta = ident.controls.copy()
     e, y = ident.last_error.copy(), ident.last_output.copy()
-    sbar = ident.state_prediction.copy()
     rng = np.random.default_rng(seed + 1)
     errors, dys, history, ratios = [], [], [], []
     dither_left, dither_u, dither_w, dither_amp = 0, [], [], 0.0
     redone = 0
     periods_reidentify = 0
+    log: list[dict] = []
+    # the realization flown on, its design and estimator (set by adopt)
+    Aa = Ba = lqr = G = A = B = C = D = L = sbar = None
     designed_at = 0
-    log = [_log_entry(0, ident, lqr, ident.amplitude, ident.fit_residual)]
+
+    def adopt(new, k, amplitude_used, fit):
+        """Fly on ``new`` from here: its design, its estimator's prediction, a log entry."""
+        nonlocal ident, Aa, Ba, lqr, G, A, B, C, D, L, sbar, designed_at
+        ident = new
+        Aa, Ba, lqr = _design(new, Q, R)
+        G = lqr.G
+        A, B, C, D, L = new.A, new.B, new.C, new.D, new.L
+        sbar = new.state_prediction.copy()
+        designed_at = len(ratios)
+        log.append(_log_entry(k, new, lqr, amplitude_used, fit))
+
+    adopt(ident, 0, ident.amplitude, ident.fit_residual)
     stall_window = positive_int(stall_window, "stall_window")
     converged = False
     k = 0
@@ -231,13 +242,8 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                 ident.control_names = list(sim.control_names)
                 ident.measured_names = first.measured_names
                 ident.amplitude = dither_amp
-                Aa, Ba, lqr = _design(ident, Q, R)
-                G = lqr.G
-                A, B, C, D, L = ident.A, ident.B, ident.C, ident.D, ident.L
-                sbar = ident.state_prediction.copy()
+                adopt(ident, k, dither_amp, ident.fit_residual)
                 redone += 1
-                designed_at = len(ratios)
-                log.append(_log_entry(k, ident, lqr, dither_amp, ident.fit_residual))
             continue
         if level < tol and float(np.max(np.abs(C[:c] @ sbar))) < tol:
             converged = True
@@ -264,15 +270,9 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                     log.append({"period": k, "failed": str(exc)})
                     redone = max_reidentifications
                     continue
-                ident = new
-                periods_reidentify += ident.periods
-                Aa, Ba, lqr = _design(ident, Q, R)
-                G = lqr.G
-                A, B, C, D, L = ident.A, ident.B, ident.C, ident.D, ident.L
-                sbar = ident.state_prediction.copy()
+                periods_reidentify += new.periods
+                adopt(new, k, amplitude, new.prediction_error)
                 redone += 1
-                designed_at = len(ratios)
-                log.append(_log_entry(k, ident, lqr, amplitude, ident.prediction_error))
             elif reidentify_from == "loop":
                 q = c + p_out
                 dither_left = -(-5 * required_samples(m, q, p_obs) // 4)
@@ -290,17 +290,11 @@ def trim_black_box(sim, x0=None, controls0=None, *, tol: float = 1e-6, max_perio
                     redone = max_reidentifications
                     periods_reidentify += required_samples(m, c + p_out, p_obs)
                     continue
-                ident = new
-                periods_reidentify += ident.periods
-                Aa, Ba, lqr = _design(ident, Q, R)
-                G = lqr.G
-                A, B, C, D, L = ident.A, ident.B, ident.C, ident.D, ident.L
-                theta = ident.controls.copy()
-                e, y = ident.last_error.copy(), ident.last_output.copy()
-                sbar = ident.state_prediction.copy()
+                periods_reidentify += new.periods
+                adopt(new, k, amplitude, new.fit_residual)
+                theta = new.controls.copy()  # the experiment flew on from here
+                e, y = new.last_error.copy(), new.last_output.copy()
                 redone += 1
-                designed_at = len(ratios)
-                log.append(_log_entry(k, ident, lqr, amplitude, ident.fit_residual))
     res = _result(sim, converged, k, history, errors, dys, tol, first, ident, Aa, Ba, G, L, lqr,
                   redone, ratios, log, periods_reidentify)
     if raise_on_failure and not converged:

@@ -107,3 +107,22 @@ def load_script(name: str, path: str):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def restored_periods(sim, theta, periods: int = 3, detour=None):
+    """Fly ``periods`` periods at ``theta`` from a saved state, (optionally ``detour`` periods
+    elsewhere,) restore and fly them again: both lists of (g, y), for a test of save/restore."""
+    token = sim.save()
+    first = [sim.advance(theta) for _ in range(periods)]
+    if detour is not None:
+        sim.advance(detour)
+    sim.restore(token)
+    return first, [sim.advance(theta) for _ in range(periods)]
+
+
+def assert_same_periods(first, again) -> None:
+    """Two lists of (g, y) equal bit for bit."""
+    assert len(first) == len(again)
+    for (g1, y1), (g2, y2) in zip(first, again):
+        np.testing.assert_array_equal(g1, g2)
+        np.testing.assert_array_equal(y1, y2)

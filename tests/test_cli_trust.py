@@ -161,16 +161,21 @@ def test_a_huge_step_count_is_one_line():
     assert "Traceback" not in p.stderr and "OverflowError" not in p.stderr
 
 
-def test_a_long_run_says_how_long_before_it_starts():
-    p = subprocess.Popen([sys.executable, "-m", "rotortrim.cli", "trim", "flap-lag-torsion",
-                          "--steps", "5000000", "--max-periods", "1000", "--quiet"],
-                         stderr=subprocess.PIPE, text=True, env=ENV)
+def _first_stderr_line(*args) -> str:
+    """The first line a long CLI run writes to stderr; the run is then killed."""
+    p = subprocess.Popen([sys.executable, "-m", "rotortrim.cli", *args], stderr=subprocess.PIPE,
+                         text=True, env=ENV)
     try:
-        line = p.stderr.readline()
+        return p.stderr.readline()
     finally:
         p.kill()
         p.wait()
         p.stderr.close()
+
+
+def test_a_long_run_says_how_long_before_it_starts():
+    line = _first_stderr_line("trim", "flap-lag-torsion", "--steps", "5000000",
+                              "--max-periods", "1000", "--quiet")
     assert "this run may take about" in line and "Ctrl-C" in line
 
 
@@ -315,14 +320,6 @@ def test_a_huge_grid_is_refused_and_a_large_one_announced(tmp_path):
     p = run("sweep", "flap", "--grid", "mu=0:0.5:10000", "--grid", "gamma=1:10:10000",
             "--out", str(tmp_path / "huge.csv"))
     assert p.returncode == EXIT_BAD_INPUT and "100,000,000 cases" in p.stderr
-    proc = subprocess.Popen([sys.executable, "-m", "rotortrim.cli", "sweep", "flap", "--grid",
-                             "mu=0:0.5:200", "--grid", "gamma=1:10:100", "--out",
-                             str(tmp_path / "large.csv"), "--quiet"],
-                            stderr=subprocess.PIPE, text=True, env=ENV)
-    try:
-        line = proc.stderr.readline()
-    finally:
-        proc.kill()
-        proc.wait()
-        proc.stderr.close()
+    line = _first_stderr_line("sweep", "flap", "--grid", "mu=0:0.5:200", "--grid",
+                              "gamma=1:10:100", "--out", str(tmp_path / "large.csv"), "--quiet")
     assert "20,000 cases" in line and "--resume" in line

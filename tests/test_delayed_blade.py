@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from _helpers import load_script
+from _helpers import assert_same_periods, load_script, restored_periods
 from rotortrim.blackbox import trim_black_box
 from rotortrim.simulator import Simulator, check_simulator
 
@@ -112,14 +112,7 @@ def test_save_restore_repeats_exactly():
     sim = ex.DelayedInflowBlade(0.8, 64)
     theta = np.array([0.2, -0.1, 0.02])
     sim.advance(theta)
-    token = sim.save()
-    first = [sim.advance(theta) for _ in range(3)]
-    sim.advance(2 * theta)
-    sim.restore(token)
-    again = [sim.advance(theta) for _ in range(3)]
-    for (g1, y1), (g2, y2) in zip(first, again):
-        np.testing.assert_array_equal(g1, g2)
-        np.testing.assert_array_equal(y1, y2)
+    assert_same_periods(*restored_periods(sim, theta, detour=2 * theta))
 
 
 def test_interface_attributes_and_bad_input():

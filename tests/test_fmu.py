@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _helpers import load_script
+from _helpers import assert_same_periods, load_script
 
 fmpy = pytest.importorskip("fmpy", reason="fmpy is not installed (pip install 'rotortrim[fmu]')")
 
@@ -130,11 +130,8 @@ def test_save_restore_repeats_exactly(fmu_path):
         again = [fm.advance(theta) for _ in range(3)]
         other.restore(pickle.loads(pickle.dumps(token)))
         third = [other.advance(theta) for _ in range(3)]
-    for (g1, y1), (g2, y2), (g3, y3) in zip(first, again, third):
-        np.testing.assert_array_equal(g1, g2)
-        np.testing.assert_array_equal(y1, y2)
-        np.testing.assert_array_equal(g1, g3)
-        np.testing.assert_array_equal(y1, y3)
+    assert_same_periods(first, again)
+    assert_same_periods(first, third)
 
 
 def test_clone_and_pickle_carry_the_state(fmu_path):

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import rotortrim
+from _helpers import assert_same_periods, restored_periods
 from rotortrim.errors import DimensionError, InputError, ParameterError, SimulationDiverged
 from rotortrim.simulator import ModelSimulator, Simulator, advance, can_save, check_simulator
 
@@ -103,14 +104,7 @@ def test_from_model_matches_the_period_map_and_shows_only_named_outputs():
 def test_save_restore_repeats_exactly():
     sim = Simulator.from_model(rotortrim.models.get("flap-lag-torsion"), outputs=["zeta"])
     sim.advance(np.array([0.05, 0.0, 0.0]))
-    token = sim.save()
-    th = np.array([0.06, -0.01, 0.01])
-    first = [sim.advance(th) for _ in range(3)]
-    sim.restore(token)
-    again = [sim.advance(th) for _ in range(3)]
-    for (g1, y1), (g2, y2) in zip(first, again):
-        np.testing.assert_array_equal(g1, g2)
-        np.testing.assert_array_equal(y1, y2)
+    assert_same_periods(*restored_periods(sim, np.array([0.06, -0.01, 0.01])))
 
 
 def test_from_fmu_delegates_to_the_fmu_module():

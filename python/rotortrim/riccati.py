@@ -172,6 +172,8 @@ def unseen_modes(A, C, *, tol: float = 1e-8):
     detectability on (A, CA)): [(λ, eigenvector)], largest |λ| first."""
     lam, V = np.linalg.eig(A)
     CA = C @ A
+    CA = CA / max(float(np.abs(CA).max(initial=0.0)), 1e-300)  # the ratio below is scale-free;
+    # unscaled, the squares of an extreme CA (entries near 1e154) overflow
     out = []
     for k in np.argsort(-np.abs(lam)):
         v = V[:, k] / np.linalg.norm(V[:, k])

@@ -88,7 +88,9 @@ def weight(value, n: int, what: str, *, definite: bool) -> np.ndarray:
     diag = np.diagonal(arr)
     # a diagonal weight (the usual case) has its eigenvalues on the diagonal
     eig = diag if np.count_nonzero(arr) == np.count_nonzero(diag) else np.linalg.eigvalsh(arr)
-    if definite and eig.min() <= 1e-14 * scale:
+    # definiteness relative to the matrix's own size (a weight of any units; the core's Cholesky
+    # test has no absolute floor either)
+    if definite and eig.min() <= 1e-14 * float(np.abs(arr).max()):
         raise InputError(
             f"invalid value for {what} matrix: it is not positive definite "
             f"(smallest eigenvalue {eig.min():.3e})"

@@ -227,16 +227,10 @@ def design(ident: Identification, sw: np.ndarray, su: np.ndarray, observer_noise
     for _ in range(r):
         Q += CA.T @ W @ CA
         CA = CA @ A
-    # each Riccati problem scaled by a constant (its gain does not change) so that its weights
-    # are O(1) whatever the simulator's units: the weight validation's absolute floor then
-    # measures definiteness, not units
-    R = np.diag(1.0 / su**2)
-    r0 = float(np.max(np.diag(R)))
-    lqr = dlqr(A, B, Q / r0, R / r0)
+    lqr = dlqr(A, B, Q, np.diag(1.0 / su**2))
     seen = np.diag(C @ C.T)
-    kappa = float(np.max(seen, initial=0.0)) or 1.0
-    Ro = observer_noise * np.diag(np.maximum(seen / kappa, 1e-6))
-    ob = observer_gain(A, C, np.eye(r) / kappa, Ro)
+    Ro = observer_noise * np.diag(np.maximum(seen, 1e-6 * np.max(seen, initial=0.0)))
+    ob = observer_gain(A, C, np.eye(r), Ro)
     return (lqr.G, ob.L, float(np.max(np.abs(lqr.closed_loop_eigenvalues))),
             float(np.max(np.abs(ob.error_eigenvalues))))
 
